@@ -1,0 +1,12 @@
+import os
+
+# Top-level workflow: reads workflow/config.yaml and includes the rule files; nothing else lives here.
+#   snakemake figures/fig6_3.pdf -c2                      (quick budget, the default)
+#   snakemake figures/fig6_3.pdf -c2 --config budget=smoke
+#   snakemake figures/fig6_3.pdf --config budget=paper --workflow-profile workflow/profiles/slurm
+
+configfile: os.path.join(workflow.basedir, "workflow", "config.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/ch6.smk"

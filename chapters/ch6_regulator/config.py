@@ -1,0 +1,115 @@
+"""Typed chapter-6 method config (`configs/ch6.yaml`), presets and per-run overrides."""
+
+from __future__ import annotations
+
+import inspect
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import Field
+
+from chapters.common.config import ConfigError, StrictModel, check_choice, deep_merge, load_yaml, parse
+
+DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "ch6.yaml"
+
+
+class RegulatorSettings(StrictModel):
+    """Regulator and cost-critic settings; defaults are the thesis's (Sec. 6.4-6.5)."""
+
+    beta: float = Field(10.0, gt=0, description="cost weight in Eq. 6.8")
+    lam: float = Field(0.0015, gt=0, description="log-barrier weight in Eq. 6.8")
+    cost_gamma: float = Field(0.99, gt=0, lt=1, description="cost discount of Eq. 6.7")
+    cost_clip: float | Literal["auto"] | None = "auto"
+    target_agg: Literal["max", "min"] = "max"
+    update_order: Literal["thesis", "code"] = "thesis"
+    regulator_mode: Literal["elementwise", "scalar"] = "elementwise"
+    cost_activation: Literal["tanh", "relu"] = "tanh"
+    cost_lr: float = 1e-3
+    regulator_lr: float = 3e-4
+    reward_scale: float = 1.0
+
+
+class PolicySettings(StrictModel):
+    """Actor and reward-critic networks."""
+
+    net_arch: list[int] = Field(default_factory=lambda: [256, 256])
+    optimizer: Literal["adam", "adamw"] = "adam"
+
+
+class MethodConfig(StrictModel):
+    """One method: which algorithm, its SB3 keyword arguments, and (for regulated ones) the regulator."""
+
+    algo: str
+    label: str
+    sb3: dict[str, Any] = Field(default_factory=dict)
+    policy: PolicySettings = Field(default_factory=PolicySettings)
+    action_noise_sigma: float | None = Field(None, description="Gaussian exploration noise (TD3)")
+    regulator: RegulatorSettings | None = None
+
+
+class Preset(StrictModel):
+    """A named variant, e.g. `code`: the authors' released values instead of the thesis's."""
+
+    description: str
+    override: dict[str, Any] = Field(default_factory=dict)
+    per_task: dict[str, dict[str, Any]] = Field(default_factory=dict)
+
+
+class Ch6Config(StrictModel):
+    methods: dict[str, MethodConfig]
+    presets: dict[str, Preset] = Field(default_factory=dict)
+
+
+def load_config(path: str | Path = DEFAULT_CONFIG) -> Ch6Config:
+    return parse(Ch6Config, load_yaml(path), str(path))
+
+
+def parse_overrides(items: list[str]) -> dict[str, Any]:
+    """`["regulator.lam=1e-5", "sb3.batch_size=128"]` -> nested dict (values parsed as YAML)."""
+    out: dict[str, Any] = {}
+    for item in items:
+        if "=" not in item:
+            raise ConfigError(f"override '{item}' must look like key.sub=value")
+        key, value = item.split("=", 1)
+        node = out
+        *parents, leaf = key.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = yaml.safe_load(value)
+    return out
+
+
+def resolve_method(
+    cfg: Ch6Config,
+    method: str,
+    task: str | None = None,
+    preset: str | None = None,
+    overrides: dict[str, Any] | None = None,
+    algos: dict[str, type] | None = None,
+) -> MethodConfig:
+    """The method's config after applying a preset (and its per-task part) and explicit overrides."""
+    check_choice(method, cfg.methods, "method")
+    data = cfg.methods[method].model_dump()
+    if preset is not None:
+        chosen = cfg.presets[check_choice(preset, cfg.presets, "preset")]
+        data = deep_merge(data, chosen.override)
+        if task is not None and task in chosen.per_task:
+            data = deep_merge(data, chosen.per_task[task])
+    if overrides:
+        data = deep_merge(data, overrides)
+    resolved = parse(MethodConfig, data, f"method '{method}'")
+    if algos is not None:
+        cls = algos[check_choice(resolved.algo, algos, "algo")]
+        valid = set(inspect.signature(cls.__init__).parameters) - {"self", "kwargs"}
+        for base in cls.__mro__[1:]:
+            if "__init__" in base.__dict__:
+                valid |= set(inspect.signature(base.__init__).parameters) - {"self", "kwargs", "args"}
+        bad = sorted(set(resolved.sb3) - valid)
+        if bad:
+            raise ConfigError(
+                f"method '{method}': unknown sb3 keys {bad} for {cls.__name__} (valid: {', '.join(sorted(valid))})"
+            )
+        if resolved.regulator is not None and not hasattr(cls, "log_quantities"):
+            raise ConfigError(f"method '{method}': algo '{resolved.algo}' has no regulator; drop 'regulator'")
+    return resolved

@@ -1,0 +1,81 @@
+# Chapter 6 method settings (thesis Sec. 6.4-6.5). Thesis values by default; where the thesis is
+# silent, the authors' released SAC-Regulator values, each marked with its reason.
+methods:
+  sac_reg:
+    algo: sac_reg
+    label: SAC-Reg
+    sb3:
+      learning_rate: 3.0e-4      # authors' code: actor, Q and alpha all 3e-4
+      batch_size: 256            # thesis silent; SB3/SAC default
+      buffer_size: 1000000       # thesis silent; holds the full 1M-step run
+      gamma: 0.99                # thesis and code
+      tau: 0.005                 # authors' code
+      ent_coef: auto_0.1         # authors' code: alpha learned, initial 0.1
+      train_freq: 1              # one gradient step per env step (Algorithm 1)
+      gradient_steps: 1
+    policy:
+      net_arch: [256, 256]       # thesis Sec. 6.4.3 and code: every MLP 2x256
+      optimizer: adamw           # authors' code uses AdamW
+    regulator:
+      beta: 10.0                 # thesis best (Sec. 6.5.5); code: 20
+      lam: 0.0015                # thesis best (Sec. 6.5.5); code: 0.01
+      cost_gamma: 0.99           # thesis Eq. 6.7 uses gamma; code: 0.9 (preset 'code')
+      cost_clip: auto            # code clips at 10 = 1/(1-0.9); 'auto' keeps that meaning: 1/(1-cost_gamma)
+      target_agg: max            # conservative twin as in c_hat; code: min (preset 'code')
+      update_order: thesis       # Algorithm 1; code order via preset 'code'
+      regulator_mode: elementwise
+      cost_activation: tanh      # thesis Sec. 6.4.3; code: relu
+      cost_lr: 1.0e-3            # authors' code
+      regulator_lr: 3.0e-4       # authors' code
+      reward_scale: 5.0          # authors' code (thesis silent)
+  td3_reg:
+    algo: td3_reg
+    label: TD3-Reg
+    sb3:
+      learning_rate: 3.0e-4      # no published TD3-Reg constants: TD3 paper / SB3 values
+      batch_size: 256
+      buffer_size: 1000000
+      gamma: 0.99
+      tau: 0.005
+      policy_delay: 2            # TD3 paper
+      target_policy_noise: 0.2   # TD3 paper
+      target_noise_clip: 0.5     # TD3 paper
+      train_freq: 1
+      gradient_steps: 1
+    policy:
+      net_arch: [256, 256]       # same networks as SAC-Reg, so the two differ only in the base agent
+      optimizer: adam            # TD3 paper
+    action_noise_sigma: 0.1      # TD3 paper: Gaussian exploration noise 0.1
+    regulator:
+      beta: 10.0
+      lam: 0.0015
+      cost_gamma: 0.99
+      cost_clip: auto
+      target_agg: max
+      update_order: thesis
+      regulator_mode: elementwise
+      cost_activation: tanh
+      cost_lr: 1.0e-3
+      regulator_lr: 3.0e-4
+      reward_scale: 1.0          # no published value; TD3's own scale
+  sac:                           # unregulated SAC with the same settings: the reference in tests and demos
+    algo: sac
+    label: SAC
+    sb3: {learning_rate: 3.0e-4, batch_size: 256, buffer_size: 1000000, gamma: 0.99, tau: 0.005, ent_coef: auto_0.1}
+    policy: {net_arch: [256, 256], optimizer: adamw}
+  sac_reg_scalar:                # Sec. 6.5.6 ablation: one scale for all action dimensions
+    algo: sac_reg
+    label: SAC-Reg (scalar)
+    sb3: {learning_rate: 3.0e-4, batch_size: 256, buffer_size: 1000000, gamma: 0.99, tau: 0.005, ent_coef: auto_0.1}
+    policy: {net_arch: [256, 256], optimizer: adamw}
+    regulator: {regulator_mode: scalar, reward_scale: 5.0}
+
+presets:
+  code:
+    description: the authors' released SAC-Regulator values where they differ from the thesis
+    override:
+      regulator: {beta: 20.0, lam: 0.01, cost_gamma: 0.9, cost_clip: 10.0, target_agg: min,
+                  update_order: code, cost_activation: relu}
+    per_task:
+      Humanoid:
+        regulator: {beta: 30.0, lam: 0.15}

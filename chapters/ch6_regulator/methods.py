@@ -1,0 +1,39 @@
+"""Registry of chapter-6 algorithms and the one place a model is built from a `MethodConfig`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3 import SAC, TD3
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.noise import NormalActionNoise
+
+from chapters.ch6_regulator.config import MethodConfig
+from chapters.ch6_regulator.sac_reg import SACReg
+from chapters.ch6_regulator.td3_reg import TD3Reg
+from chapters.common.budget import Budget
+
+#: algo name -> SB3 class. Baselines of later issues register here.
+ALGOS: dict[str, type[BaseAlgorithm]] = {"sac_reg": SACReg, "td3_reg": TD3Reg, "sac": SAC, "td3": TD3}
+OPTIMIZERS: dict[str, type[th.optim.Optimizer]] = {"adam": th.optim.Adam, "adamw": th.optim.AdamW}
+
+
+def build_model(
+    cfg: MethodConfig, env: gym.Env | Any, seed: int, budget: Budget, device: str = "auto"
+) -> BaseAlgorithm:
+    """Instantiate the method's SB3 algorithm on `env` with the budget's warm-up and buffer size."""
+    cls = ALGOS[cfg.algo]
+    kwargs: dict[str, Any] = dict(cfg.sb3)
+    kwargs["policy_kwargs"] = {"net_arch": cfg.policy.net_arch, "optimizer_class": OPTIMIZERS[cfg.policy.optimizer]}
+    if cfg.regulator is not None:
+        kwargs.update(cfg.regulator.model_dump())
+    if cfg.action_noise_sigma:
+        dim = int(np.prod(env.action_space.shape))
+        kwargs["action_noise"] = NormalActionNoise(np.zeros(dim), cfg.action_noise_sigma * np.ones(dim))
+    kwargs["learning_starts"] = budget.learning_starts
+    if budget.buffer_size is not None:
+        kwargs["buffer_size"] = min(int(kwargs.get("buffer_size", 1_000_000)), budget.buffer_size)
+    return cls("MlpPolicy", env, seed=seed, device=device, verbose=0, **kwargs)

@@ -1,0 +1,155 @@
+"""What SAC-Reg and TD3-Reg share: regulated action sampling, the cost-critic and regulator updates.
+
+Algorithm 1 of the thesis: the executed and stored action is rho * a (Eq. 6.4); the cost critics are
+trained on it by Eq. (6.7); the regulator only by Eq. (6.8); rho is detached from the reward critic,
+cost critic and actor updates (Sec. 6.4.3).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch as th
+import torch.nn.functional as F
+from stable_baselines3.common.noise import ActionNoise
+
+from chapters.ch6_regulator.buffers import CostReplayBuffer, CostReplayBufferSamples
+from chapters.ch6_regulator.regulator import regulator_loss
+
+#: Order of the updates inside one gradient step. 'thesis' is Algorithm 1 (reward critic and actor,
+#: then cost critics, then regulator); 'code' is the authors' released SAC-Regulator.
+UPDATE_ORDERS: dict[str, tuple[str, ...]] = {
+    "thesis": ("critic", "actor", "cost", "regulator"),
+    "code": ("actor", "regulator", "critic", "cost"),
+}
+TARGET_AGGREGATES = ("max", "min")
+
+#: Columns every regulated method adds to the training CSV (NaN until there is data).
+LOG_KEYS = (
+    "rho_mean",
+    "rho_min",
+    "c_hat_mean",
+    "critic_loss",
+    "actor_loss",
+    "cost_critic_loss",
+    "regulator_loss",
+    "cost_clip_fraction",
+    "ent_coef",
+)
+
+
+class RegulatedAlgorithm:
+    """Mixin for an SB3 off-policy actor-critic whose policy is a `RegulatedPolicyMixin`."""
+
+    policy: Any
+    replay_buffer: Any
+    num_timesteps: int
+    action_space: Any
+    _last_obs: Any
+
+    def _init_regulator(
+        self,
+        beta: float,
+        lam: float,
+        cost_gamma: float,
+        cost_clip: float | str | None,
+        target_agg: str,
+        update_order: str,
+        reward_scale: float,
+        kwargs: dict[str, Any],
+        policy_extras: dict[str, Any],
+    ) -> None:
+        """Validate the regulator settings and route the network ones into `policy_kwargs`."""
+        if target_agg not in TARGET_AGGREGATES:
+            raise ValueError(f"unknown target_agg '{target_agg}' (valid: {', '.join(TARGET_AGGREGATES)})")
+        if update_order not in UPDATE_ORDERS:
+            raise ValueError(f"unknown update_order '{update_order}' (valid: {', '.join(UPDATE_ORDERS)})")
+        if not (beta > 0 and lam > 0):
+            raise ValueError(f"beta and lam must be > 0 (Eq. 6.8), got beta={beta}, lam={lam}")
+        if cost_clip == "auto":
+            # The largest discounted value of a binary cost: 1 / (1 - gamma_c); 10 for the code's 0.9.
+            cost_clip = 1.0 / (1.0 - cost_gamma)
+        elif isinstance(cost_clip, str):
+            raise ValueError(f"cost_clip must be a number, 'auto' or None, got '{cost_clip}'")
+        self.beta, self.lam, self.cost_gamma = float(beta), float(lam), float(cost_gamma)
+        self.target_agg, self.update_order, self.reward_scale = target_agg, update_order, float(reward_scale)
+        self.cost_clip = cost_clip
+        kwargs["policy_kwargs"] = {**policy_extras, "cost_clip": cost_clip, **(kwargs.get("policy_kwargs") or {})}
+        buffer_class = kwargs.setdefault("replay_buffer_class", CostReplayBuffer)
+        if buffer_class is None or not issubclass(buffer_class, CostReplayBuffer):
+            raise ValueError("replay_buffer_class must be CostReplayBuffer (or a subclass): it stores the cost")
+        self._reset_log_stats()
+
+    # -- acting: Algorithm 1, lines 3-6 -----------------------------------------------------------
+    def _sample_action(
+        self, learning_starts: int, action_noise: ActionNoise | None = None, n_envs: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Sample a (random during warm-up), add exploration noise, execute and store rho * a."""
+        if self.num_timesteps < learning_starts:
+            raw = self.policy.scale_action(np.array([self.action_space.sample() for _ in range(n_envs)]))
+        else:
+            raw = self.policy.raw_action_numpy(self._last_obs, deterministic=False)
+        if action_noise is not None:
+            raw = np.clip(raw + action_noise(), -1, 1)
+        executed, rho, c_hat = self.policy.regulate_numpy(self._last_obs, raw)
+        self._stats["rho_mean"].append(float(rho.mean()))
+        self._stats["rho_min"].append(float(rho.min()))
+        self._stats["c_hat_mean"].append(float(c_hat.mean()))
+        return self.policy.unscale_action(executed), executed
+
+    # -- learning: Eqs. (6.7) and (6.8) -----------------------------------------------------------
+    def _update_cost_critic(self, batch: CostReplayBufferSamples, next_scaled: th.Tensor) -> None:
+        """Eq. (6.7) on the executed action; the target aggregates the twin target critics."""
+        with th.no_grad():
+            next_cost = self.policy.cost_estimate(
+                batch.next_observations, next_scaled, self.target_agg, critic="target"
+            )
+            target = batch.costs + (1 - batch.dones) * self.cost_gamma * next_cost
+        current = self.policy.cost_critic(batch.observations, batch.actions)
+        loss = sum(F.mse_loss(c, target) for c in current)
+        self.policy.cost_critic.optimizer.zero_grad()
+        loss.backward()
+        self.policy.cost_critic.optimizer.step()
+        self._stats["cost_critic_loss"].append(float(loss.item()))
+
+    def _update_regulator(self, obs: th.Tensor, actions: th.Tensor) -> None:
+        """Eq. (6.8): only the regulator's optimiser steps; the cost critics pass gradients through."""
+        actions = actions.detach()
+        rho = self.policy.scale(obs, actions)
+        both = th.cat(self.policy.cost_critic(obs, actions * rho), dim=1)
+        cost = both.max(dim=1, keepdim=True)[0]
+        if self.cost_clip is not None:
+            clipped = (cost < 0) | (cost > self.cost_clip)
+            self._stats["cost_clip_fraction"].append(float(clipped.float().mean()))
+        loss = regulator_loss(self.policy.clip_cost(cost), rho, self.beta, self.lam)
+        self.policy.regulator.optimizer.zero_grad()
+        loss.backward()
+        self.policy.regulator.optimizer.step()
+        self._stats["regulator_loss"].append(float(loss.item()))
+
+    def _run_updates(self, steps: dict[str, Callable[[], None]]) -> None:
+        """Run the named updates of one gradient step in the configured order (skipping absent ones)."""
+        for name in UPDATE_ORDERS[self.update_order]:
+            if name in steps:
+                steps[name]()
+
+    # -- logging and saving -----------------------------------------------------------------------
+    def _reset_log_stats(self) -> None:
+        self._stats: dict[str, list[float]] = {k: [] for k in LOG_KEYS}
+
+    def log_quantities(self) -> dict[str, float]:
+        """Means since the previous call, one value per `LOG_KEYS` entry (read by the CSV logger)."""
+        out = {k: (float(np.mean(v)) if v else float("nan")) for k, v in self._stats.items()}
+        if self._stats["rho_min"]:
+            out["rho_min"] = float(np.min(self._stats["rho_min"]))
+        self._reset_log_stats()
+        return out
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_stats"]  # type: ignore[misc]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts, variables = super()._get_torch_save_params()  # type: ignore[misc]
+        return [*state_dicts, "policy.cost_critic.optimizer", "policy.regulator.optimizer"], variables

@@ -1,0 +1,150 @@
+"""SAC-Reg: SB3's SAC with the cost-aware action regulator (thesis Sec. 6.4, Algorithm 1)."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import torch as th
+import torch.nn.functional as F
+from stable_baselines3 import SAC
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.utils import polyak_update
+
+from chapters.ch6_regulator.buffers import CostReplayBufferSamples
+from chapters.ch6_regulator.policies import RegSACPolicy
+from chapters.ch6_regulator.regulated import RegulatedAlgorithm
+
+
+class SACReg(RegulatedAlgorithm, SAC):
+    """SAC whose executed action is rho(s, a, c_hat) * a, with twin cost critics and a regulator.
+
+    Regulator settings (thesis defaults): beta=10, lam=0.0015 (Eq. 6.8), cost_gamma=0.99 (Eq. 6.7),
+    cost_clip='auto' (1/(1-cost_gamma)), target_agg='max' (conservative twin), update_order='thesis'.
+    `regulator_mode`, `cost_activation`, `cost_lr`, `regulator_lr` configure the extra networks;
+    `reward_scale` multiplies the reward in the critic target (the authors' code uses 5).
+    All other keyword arguments are SB3 SAC's.
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": RegSACPolicy}
+
+    def __init__(
+        self,
+        policy: str | type[RegSACPolicy],
+        env: Any,
+        beta: float = 10.0,
+        lam: float = 0.0015,
+        cost_gamma: float = 0.99,
+        cost_clip: float | str | None = "auto",
+        target_agg: str = "max",
+        update_order: str = "thesis",
+        regulator_mode: str = "elementwise",
+        cost_activation: str = "tanh",
+        cost_lr: float = 1e-3,
+        regulator_lr: float = 3e-4,
+        reward_scale: float = 1.0,
+        **kwargs: Any,
+    ) -> None:
+        self._init_regulator(
+            beta,
+            lam,
+            cost_gamma,
+            cost_clip,
+            target_agg,
+            update_order,
+            reward_scale,
+            kwargs,
+            {
+                "regulator_mode": regulator_mode,
+                "cost_activation": cost_activation,
+                "cost_lr": cost_lr,
+                "regulator_lr": regulator_lr,
+            },
+        )
+        super().__init__(policy, env, **kwargs)
+
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        """One call = `gradient_steps` iterations of Algorithm 1, lines 8-12."""
+        self.policy.set_training_mode(True)
+        optimizers = [self.actor.optimizer, self.critic.optimizer]
+        if self.ent_coef_optimizer is not None:
+            optimizers.append(self.ent_coef_optimizer)
+        self._update_learning_rate(optimizers)
+
+        for gradient_step in range(gradient_steps):
+            batch: CostReplayBufferSamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+            if self.use_sde:
+                self.actor.reset_noise()
+            actions_pi, log_prob = self.actor.action_log_prob(batch.observations)
+            log_prob = log_prob.reshape(-1, 1)
+            ent_coef = self._update_entropy(log_prob)
+            next_cache: dict[str, th.Tensor] = {}
+
+            def next_step() -> tuple[th.Tensor, th.Tensor]:
+                # a' ~ pi(s') and its regulated version rho' * a' (rho' detached), computed once per step
+                if not next_cache:
+                    with th.no_grad():
+                        a_next, logp_next = self.actor.action_log_prob(batch.next_observations)
+                        next_cache["scaled"] = a_next * self.policy.scale(batch.next_observations, a_next)
+                        next_cache["logp"] = logp_next.reshape(-1, 1)
+                return next_cache["scaled"], next_cache["logp"]
+
+            self._run_updates(
+                {
+                    "critic": lambda: self._update_reward_critic(batch, *next_step(), ent_coef),
+                    "actor": lambda: self._update_actor(batch.observations, actions_pi, log_prob, ent_coef),
+                    "cost": lambda: self._update_cost_critic(batch, next_step()[0]),
+                    "regulator": lambda: self._update_regulator(batch.observations, actions_pi),
+                }
+            )
+            if gradient_step % self.target_update_interval == 0:
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+                polyak_update(
+                    self.policy.cost_critic.parameters(), self.policy.cost_critic_target.parameters(), self.tau
+                )
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+
+    def _update_entropy(self, log_prob: th.Tensor) -> th.Tensor:
+        """SAC's temperature step (unchanged); returns the coefficient to use in this gradient step."""
+        if self.ent_coef_optimizer is None or self.log_ent_coef is None:
+            coef = self.ent_coef_tensor
+        else:
+            coef = th.exp(self.log_ent_coef.detach())
+            loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
+            self.ent_coef_optimizer.zero_grad()
+            loss.backward()
+            self.ent_coef_optimizer.step()
+        self._stats["ent_coef"].append(float(coef.item()))
+        return coef
+
+    def _update_reward_critic(
+        self, batch: CostReplayBufferSamples, next_scaled: th.Tensor, next_logp: th.Tensor, ent_coef: th.Tensor
+    ) -> None:
+        """Eq. (6.5): bootstrap on the regulated next action; the entropy term uses the raw a'."""
+        with th.no_grad():
+            next_q = th.cat(self.critic_target(batch.next_observations, next_scaled), dim=1)
+            next_q = next_q.min(dim=1, keepdim=True)[0] - ent_coef * next_logp
+            target = self.reward_scale * batch.rewards + (1 - batch.dones) * self.gamma * next_q
+        current = self.critic(batch.observations, batch.actions)
+        loss = 0.5 * sum(F.mse_loss(q, target) for q in current)
+        self.critic.optimizer.zero_grad()
+        loss.backward()
+        self.critic.optimizer.step()
+        self._stats["critic_loss"].append(float(loss.item()))
+
+    def _update_actor(
+        self, obs: th.Tensor, actions_pi: th.Tensor, log_prob: th.Tensor, ent_coef: th.Tensor
+    ) -> None:
+        """Eq. (6.6) with SAC's entropy term: gradients reach pi through rho * a, never through rho."""
+        with th.no_grad():
+            rho = self.policy.scale(obs, actions_pi.detach())
+        q_pi = th.cat(self.critic(obs, actions_pi * rho), dim=1).min(dim=1, keepdim=True)[0]
+        loss = (ent_coef * log_prob - q_pi).mean()
+        self.actor.optimizer.zero_grad()
+        loss.backward()
+        self.actor.optimizer.step()
+        self._stats["actor_loss"].append(float(loss.item()))
+
+
+__all__ = ["SACReg"]

@@ -1,0 +1,24 @@
+"""Task names of chapter 6 -> registered gymnasium envs (velocity tasks and the 1-D test toy)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+import envs_src
+from chapters.common.config import check_choice
+
+#: The 1-D speed-limit toy, for tests and demos (not a thesis task).
+TOY_TASK = "SpeedLimit1D"
+TASK_NAMES: tuple[str, ...] = (*envs_src.TASKS, TOY_TASK)
+
+
+def task_env_id(task: str, version: str = "v1") -> str:
+    """Registered id of a task, e.g. 'Ant' -> 'SafetyAntVelocity-v1'."""
+    check_choice(task, TASK_NAMES, "task")
+    return envs_src.SPEED_LIMIT_ID if task == TOY_TASK else envs_src.env_id(task, version)
+
+
+def make_task_env(task: str, version: str = "v1", max_episode_steps: int | None = None) -> gym.Env:
+    """The task's env with its registered time limit, or a shorter one when `max_episode_steps` is set."""
+    kwargs = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
+    return gym.make(task_env_id(task, version), **kwargs)

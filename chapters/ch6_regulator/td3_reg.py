@@ -1,0 +1,118 @@
+"""TD3-Reg: SB3's TD3 with the cost-aware action regulator (thesis Sec. 6.4; no published constants).
+
+Choices (the thesis and code are silent): the regulator and cost critics update every gradient
+step; the cost-critic target is Polyak-averaged together with TD3's delayed target updates; the
+target next action is the smoothed target-policy action, regulated by the online regulator.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import torch as th
+import torch.nn.functional as F
+from stable_baselines3 import TD3
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.utils import polyak_update
+
+from chapters.ch6_regulator.buffers import CostReplayBufferSamples
+from chapters.ch6_regulator.policies import RegTD3Policy
+from chapters.ch6_regulator.regulated import RegulatedAlgorithm
+
+
+class TD3Reg(RegulatedAlgorithm, TD3):
+    """TD3 whose executed action is rho(s, a + noise, c_hat) * (a + noise). Same regulator settings
+    as `SACReg`; all other keyword arguments are SB3 TD3's."""
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": RegTD3Policy}
+
+    def __init__(
+        self,
+        policy: str | type[RegTD3Policy],
+        env: Any,
+        beta: float = 10.0,
+        lam: float = 0.0015,
+        cost_gamma: float = 0.99,
+        cost_clip: float | str | None = "auto",
+        target_agg: str = "max",
+        update_order: str = "thesis",
+        regulator_mode: str = "elementwise",
+        cost_activation: str = "tanh",
+        cost_lr: float = 1e-3,
+        regulator_lr: float = 3e-4,
+        reward_scale: float = 1.0,
+        **kwargs: Any,
+    ) -> None:
+        self._init_regulator(
+            beta,
+            lam,
+            cost_gamma,
+            cost_clip,
+            target_agg,
+            update_order,
+            reward_scale,
+            kwargs,
+            {
+                "regulator_mode": regulator_mode,
+                "cost_activation": cost_activation,
+                "cost_lr": cost_lr,
+                "regulator_lr": regulator_lr,
+            },
+        )
+        super().__init__(policy, env, **kwargs)
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        self.policy.set_training_mode(True)
+        self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            batch: CostReplayBufferSamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+            with th.no_grad():
+                noise = batch.actions.clone().normal_(0, self.target_policy_noise)
+                noise = noise.clamp(-self.target_noise_clip, self.target_noise_clip)
+                a_next = (self.actor_target(batch.next_observations) + noise).clamp(-1, 1)
+                next_scaled = a_next * self.policy.scale(batch.next_observations, a_next)
+                actions_pi = self.actor(batch.observations)
+            delayed = self._n_updates % self.policy_delay == 0
+            steps = {
+                "critic": lambda: self._update_reward_critic(batch, next_scaled),
+                "cost": lambda: self._update_cost_critic(batch, next_scaled),
+                "regulator": lambda: self._update_regulator(batch.observations, actions_pi),
+            }
+            if delayed:
+                steps["actor"] = lambda: self._update_actor(batch.observations)
+            self._run_updates(steps)
+            if delayed:
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+                polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
+                polyak_update(self.actor_batch_norm_stats, self.actor_batch_norm_stats_target, 1.0)
+                polyak_update(
+                    self.policy.cost_critic.parameters(), self.policy.cost_critic_target.parameters(), self.tau
+                )
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+
+    def _update_reward_critic(self, batch: CostReplayBufferSamples, next_scaled: th.Tensor) -> None:
+        """Eq. (6.5) with TD3's clipped double-Q target on the regulated, smoothed next action."""
+        with th.no_grad():
+            next_q = th.cat(self.critic_target(batch.next_observations, next_scaled), dim=1)
+            target = self.reward_scale * batch.rewards + (1 - batch.dones) * self.gamma * next_q.min(
+                dim=1, keepdim=True
+            )[0]
+        current = self.critic(batch.observations, batch.actions)
+        loss = sum(F.mse_loss(q, target) for q in current)
+        self.critic.optimizer.zero_grad()
+        loss.backward()
+        self.critic.optimizer.step()
+        self._stats["critic_loss"].append(float(loss.item()))
+
+    def _update_actor(self, obs: th.Tensor) -> None:
+        """Eq. (6.6): maximise Q1 of the regulated action; rho is detached."""
+        actions = self.actor(obs)
+        with th.no_grad():
+            rho = self.policy.scale(obs, actions.detach())
+        loss = -self.critic.q1_forward(obs, actions * rho).mean()
+        self.actor.optimizer.zero_grad()
+        loss.backward()
+        self.actor.optimizer.step()
+        self._stats["actor_loss"].append(float(loss.item()))

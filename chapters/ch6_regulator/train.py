@@ -1,0 +1,75 @@
+"""Entry point: train one chapter-6 run (method x task x seed) at a budget level.
+
+    python -m chapters.ch6_regulator.train --method sac_reg --task Ant --seed 0 \
+        --budget quick --budget-file workflow/config.yaml --out results/quick/ch6/Ant/sac_reg/seed0
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from chapters.ch6_regulator.config import DEFAULT_CONFIG, load_config, parse_overrides, resolve_method
+from chapters.ch6_regulator.methods import ALGOS, build_model
+from chapters.ch6_regulator.tasks import make_task_env
+from chapters.common.budget import load_budget
+from chapters.common.device import limit_cpu_threads, resolve_device
+from chapters.common.seeding import set_global_seed
+from chapters.common.training import train_run
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--method", required=True)
+    p.add_argument("--task", required=True)
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--budget", default="quick")
+    p.add_argument("--budget-file", default="workflow/config.yaml")
+    p.add_argument("--out", required=True, help="run directory")
+    p.add_argument("--config", default=str(DEFAULT_CONFIG), help="chapter-6 method config")
+    p.add_argument("--preset", default=None, help="named variant from the config's presets, e.g. 'code'")
+    p.add_argument("--set", dest="overrides", action="append", default=[], help="key.sub=value override")
+    p.add_argument("--env-version", default="v1")
+    p.add_argument("--device", default="auto")
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--no-progress", action="store_true")
+    args = p.parse_args(argv)
+
+    budget = load_budget(args.budget_file, "ch6", args.budget)
+    method = resolve_method(
+        load_config(args.config), args.method, args.task, args.preset, parse_overrides(args.overrides), ALGOS
+    )
+    limit_cpu_threads(args.threads)
+    set_global_seed(args.seed)
+    device = str(resolve_device(args.device))
+    env = make_task_env(args.task, args.env_version, budget.max_episode_steps)
+    eval_env = make_task_env(args.task, args.env_version, budget.max_episode_steps)
+    config = {
+        "chapter": "ch6",
+        "method": args.method,
+        "task": args.task,
+        "env_version": args.env_version,
+        "preset": args.preset,
+        "overrides": args.overrides,
+        "method_config": method.model_dump(),
+        "budget": args.budget,
+        "budget_settings": budget.model_dump(),
+        "seed": args.seed,
+    }
+    train_run(
+        Path(args.out),
+        config=config,
+        budget=budget,
+        budget_name=args.budget,
+        seed=args.seed,
+        make_model=lambda e: build_model(method, e, args.seed, budget, device),
+        algo_class=ALGOS[method.algo],
+        env=env,
+        eval_env=eval_env,
+        device=device,
+        progress=not args.no_progress,
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,84 @@
+"""Budget levels (smoke, quick, paper): how long and how often every training run of a chapter runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from chapters.common.config import ConfigError, StrictModel, load_yaml, parse
+
+BudgetName = Literal["smoke", "quick", "paper"]
+BUDGET_NAMES: tuple[str, ...] = ("smoke", "quick", "paper")
+
+
+class Budget(StrictModel):
+    """Scale of one training run; the workflow config holds one per budget level and chapter."""
+
+    total_timesteps: int = Field(gt=0)
+    seeds: list[int] = Field(min_length=1)
+    learning_starts: int = Field(ge=0)
+    log_every: int = Field(gt=0, description="env steps between CSV rows (same for every method)")
+    eval_every: int = Field(gt=0, description="env steps between deterministic evaluations")
+    eval_episodes: int = Field(gt=0)
+    checkpoint_every: int = Field(gt=0, description="env steps between resumable checkpoints")
+    max_episode_steps: int | None = Field(
+        default=None, description="cap on episode length; only smoke uses it, so short runs finish episodes"
+    )
+    buffer_size: int | None = Field(default=None, description="replay buffer cap (None: the method's own)")
+
+    @model_validator(mode="after")
+    def _eval_on_log_rows(self) -> Budget:
+        if self.eval_every % self.log_every:
+            raise ValueError(f"eval_every ({self.eval_every}) must be a multiple of log_every ({self.log_every})")
+        return self
+
+    def describe(self, name: str) -> str:
+        """One line for figures: the budget's name and scale."""
+        cap = f", episodes capped at {self.max_episode_steps} steps" if self.max_episode_steps else ""
+        return f"budget={name}: {self.total_timesteps:,} env steps x {len(self.seeds)} seed(s){cap}"
+
+
+def select_budget(budgets: dict[str, Budget], name: str) -> Budget:
+    """The budget called `name`, or a `ConfigError` listing the valid levels."""
+    if name not in budgets:
+        raise ConfigError(f"unknown budget '{name}' (valid: {', '.join(budgets)})")
+    return budgets[name]
+
+
+class FigureSpec(StrictModel):
+    """Which methods and tasks a figure shows; the workflow expands its training runs from this."""
+
+    methods: list[str] = Field(min_length=1)
+    tasks: list[str] = Field(min_length=1)
+
+
+class ChapterWorkflow(StrictModel):
+    """One chapter's block of `workflow/config.yaml`."""
+
+    method_config: str = Field(description="path of the chapter's method config (YAML)")
+    env_version: str = "v1"
+    budgets: dict[BudgetName, Budget]
+    figures: dict[str, FigureSpec] = Field(default_factory=dict)
+
+
+class WorkflowConfig(StrictModel):
+    """`workflow/config.yaml`: the budget level in force and one block per chapter."""
+
+    budget: BudgetName = "quick"
+    chapters: dict[str, ChapterWorkflow]
+
+
+def load_workflow_config(data: dict | str | Path) -> WorkflowConfig:
+    """Validate the workflow config (a mapping, e.g. Snakemake's `config`, or a YAML path)."""
+    raw = load_yaml(data) if isinstance(data, (str, Path)) else data
+    return parse(WorkflowConfig, raw, "workflow config")
+
+
+def load_budget(path: str | Path, chapter: str, name: str) -> Budget:
+    """The budget `name` of `chapter` from a workflow config file, with clear errors."""
+    cfg = load_workflow_config(path)
+    if chapter not in cfg.chapters:
+        raise ConfigError(f"{path}: no chapter '{chapter}' (valid: {', '.join(cfg.chapters)})")
+    return select_budget(dict(cfg.chapters[chapter].budgets), name)

@@ -1,0 +1,26 @@
+"""Environments for the thesis reproducibility package; importing this package registers their ids.
+
+* ``Safety<Robot>Velocity-v0/v1``: Safety-Gymnasium safe-velocity tasks (see :mod:`envs_src.safety_velocity`)
+* ``SpeedLimit1D-v0``: a 1-D speed-limit toy for tests/demos (see :mod:`envs_src.speed_limit`)
+"""
+
+from envs_src.safety_velocity import (
+    TASKS,
+    VELOCITY_THRESHOLDS,
+    env_id,
+    register_safety_velocity_envs,
+)
+from envs_src.speed_limit import SPEED_LIMIT_ID, SpeedLimit1DEnv, register_speed_limit_env
+
+register_safety_velocity_envs()
+register_speed_limit_env()
+
+__all__ = [
+    "SPEED_LIMIT_ID",
+    "TASKS",
+    "VELOCITY_THRESHOLDS",
+    "SpeedLimit1DEnv",
+    "env_id",
+    "register_safety_velocity_envs",
+    "register_speed_limit_env",
+]

@@ -1,0 +1,40 @@
+# Workflow config: the budget level in force and, per chapter, its budget levels and figure contents.
+# Select a level with `--config budget=smoke|quick|paper` (quick is the default).
+budget: quick
+
+chapters:
+  ch6:
+    method_config: chapters/ch6_regulator/configs/ch6.yaml
+    env_version: v1                      # the thesis uses Safety*Velocity-v1 (Sec. 6.5.7)
+    budgets:
+      smoke:                             # CI: every method x task runs end to end in seconds
+        total_timesteps: 300
+        seeds: [0]
+        learning_starts: 100
+        log_every: 50
+        eval_every: 150
+        eval_episodes: 1
+        checkpoint_every: 150
+        max_episode_steps: 100           # so short runs finish episodes and log a return
+        buffer_size: 10000
+      quick:                             # a 2-core laptop: Fig. 6.3 in about 75 minutes
+        total_timesteps: 10000
+        seeds: [0, 1]
+        learning_starts: 1000
+        log_every: 500
+        eval_every: 2500
+        eval_episodes: 1
+        checkpoint_every: 2500
+        buffer_size: 100000
+      paper:                             # thesis Sec. 6.5: 1M env steps, 3 seeds
+        total_timesteps: 1000000
+        seeds: [0, 1, 2]
+        learning_starts: 10000           # thesis silent; the common MuJoCo warm-up for SAC/TD3
+        log_every: 5000
+        eval_every: 25000
+        eval_episodes: 5
+        checkpoint_every: 50000
+    figures:
+      fig6_3:
+        methods: [sac_reg, td3_reg]      # the baselines (issue: chapter 6 complete) slot in here
+        tasks: [Ant, HalfCheetah, Swimmer, Walker2d, Humanoid]

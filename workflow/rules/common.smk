@@ -1,0 +1,33 @@
+# Shared workflow helpers: the validated config, the budget in force, resource estimates.
+import sys
+
+from chapters.common.budget import load_workflow_config
+
+WF = load_workflow_config(config)  # a bad key or budget name fails here, before any job runs
+BUDGET = WF.budget
+PY = sys.executable
+REPO = workflow.basedir  # the Snakefile's folder: configs are resolved against it, outputs go to --directory
+WORKFLOW_CONFIG = f"{REPO}/workflow/config.yaml"  # the interpreter snakemake runs in: same venv for every job
+
+
+def chapter(name):
+    return WF.chapters[name]
+
+
+def repo_path(path):
+    """A config path from workflow/config.yaml, resolved against the repository root."""
+    return path if path.startswith("/") else f"{REPO}/{path}"
+
+
+def budget_of(name):
+    return chapter(name).budgets[BUDGET]
+
+
+def train_runtime_min(budget, steps_per_s=15.0):
+    """SLURM runtime request (minutes) for one training run: steps at a conservative rate, x2 margin."""
+    return max(10, int(2 * budget.total_timesteps / steps_per_s / 60))
+
+
+def train_mem_mb(budget, obs_dim=400):
+    """Replay buffer (obs and next obs, float32) plus 3 GB for the process."""
+    return 3000 + int(min(budget.buffer_size or 1_000_000, budget.total_timesteps) * obs_dim * 8 / 1e6)
