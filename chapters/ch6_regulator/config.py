@@ -76,8 +76,19 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
         *parents, leaf = key.split(".")
         for part in parents:
             node = node.setdefault(part, {})
-        node[leaf] = yaml.safe_load(value)
+        node[leaf] = _scalar(value)
     return out
+
+
+def _scalar(text: str) -> Any:
+    """YAML value, with '1e-5'-style floats (strings under YAML 1.1) read as numbers."""
+    value = yaml.safe_load(text)
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
 
 
 def resolve_method(

@@ -1,0 +1,85 @@
+"""The workflow end to end at budget=smoke, and the paper-scale job set in a SLURM dry run."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile")]
+CFG = yaml.safe_load((REPO / "workflow" / "config.yaml").read_text())["chapters"]["ch6"]
+
+
+def _snakemake(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run([*SNAKEMAKE, "-d", str(cwd), *args], capture_output=True, text=True, env=env)
+
+
+@pytest.fixture(scope="module")
+def smoke_dir(tmp_path_factory) -> Path:
+    """One smoke build of fig6_3, shared by the tests of this module."""
+    work = tmp_path_factory.mktemp("smoke")
+    proc = _snakemake("figures/fig6_3.pdf", "--config", "budget=smoke", "-c2", cwd=work)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return work
+
+
+@pytest.mark.slow
+def test_smoke_pipeline_builds_fig6_3(smoke_dir: Path) -> None:
+    pdf = smoke_dir / "figures" / "fig6_3.pdf"
+    assert pdf.is_file() and pdf.read_bytes()[:4] == b"%PDF" and pdf.stat().st_size > 10_000
+    prov = json.loads((smoke_dir / "figures" / "fig6_3.provenance.json").read_text())
+    assert prov["config"]["budget"] == "smoke" and prov["git"]["commit"] is not None
+
+
+@pytest.mark.slow
+def test_smoke_runs_keep_their_provenance(smoke_dir: Path) -> None:
+    spec, budget = CFG["figures"]["fig6_3"], CFG["budgets"]["smoke"]
+    for task in spec["tasks"]:
+        for method in spec["methods"]:
+            for seed in budget["seeds"]:
+                run = smoke_dir / "results" / "smoke" / "ch6" / "runs" / task / method / f"seed{seed}"
+                prov = json.loads((run / "provenance.json").read_text())
+                assert prov["budget"] == "smoke" and prov["seed"] == seed
+                assert prov["config"]["task"] == task and prov["config"]["method"] == method
+                assert prov["git"]["commit"] and prov["packages"]["torch"] and prov["config_hash"]
+                assert prov["wall_time_s"] > 0
+                assert (run / "model.zip").is_file()
+
+
+@pytest.mark.slow
+def test_smoke_aggregate_has_one_row_per_run_and_logged_step(smoke_dir: Path) -> None:
+    spec, budget = CFG["figures"]["fig6_3"], CFG["budgets"]["smoke"]
+    df = pd.read_csv(smoke_dir / "results" / "smoke" / "ch6" / "fig6_3.csv")
+    steps = list(range(budget["log_every"], budget["total_timesteps"] + 1, budget["log_every"]))
+    expected = len(spec["tasks"]) * len(spec["methods"]) * len(budget["seeds"]) * len(steps)
+    assert len(df) == expected
+    assert not df.duplicated(["method", "task", "seed", "step"]).any()
+    assert sorted(df["step"].unique()) == steps
+    assert df.groupby(["method", "task"])["episode_return"].apply(lambda s: s.notna().any()).all()
+
+
+def test_paper_dry_run_on_slurm_lists_the_full_job_set(tmp_path: Path) -> None:
+    proc = _snakemake(
+        "-n", "figures/fig6_3.pdf", "--config", "budget=paper",
+        "--workflow-profile", str(REPO / "workflow" / "profiles" / "slurm"), cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = proc.stdout + proc.stderr
+    n_train = len(CFG["figures"]["fig6_3"]["tasks"]) * len(CFG["figures"]["fig6_3"]["methods"]) * 3
+    assert any(line.split()[:2] == ["ch6_train", str(n_train)] for line in out.splitlines()), out[-2000:]
+    assert "results/paper/ch6/runs/Humanoid/td3_reg/seed2/train.csv" in out
+
+
+def test_bad_budget_fails_before_any_job(tmp_path: Path) -> None:
+    proc = _snakemake("-n", "figures/fig6_3.pdf", "--config", "budget=huge", cwd=tmp_path)
+    assert proc.returncode != 0
+    out = proc.stdout + proc.stderr
+    assert "'budget': Input should be 'smoke', 'quick' or 'paper' (got 'huge')" in out
