@@ -15,7 +15,11 @@ def test_cost_is_stored_and_sampled_with_its_transition() -> None:
     for t in range(30):  # wraps around the 25-slot (50 / 2 envs) buffer
         obs = np.full((2, 2), t, np.float32)
         buf.add(
-            obs, obs + 1, np.zeros((2, 1)), np.array([t, t], np.float32), np.zeros(2),
+            obs,
+            obs + 1,
+            np.zeros((2, 1)),
+            np.array([t, t], np.float32),
+            np.zeros(2),
             [{"cost": float(t % 3)}, {"cost": float(t % 3) + 10}],
         )
     batch = buf.sample(256)
@@ -29,8 +33,14 @@ def test_cost_is_stored_and_sampled_with_its_transition() -> None:
 def test_missing_cost_is_zero_and_timeouts_do_not_mask() -> None:
     space = gym.spaces.Box(-1, 1, (1,), np.float32)
     buf = CostReplayBuffer(10, space, space, device="cpu")
-    buf.add(np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), np.zeros(1), np.ones(1),
-            [{"TimeLimit.truncated": True}])
+    buf.add(
+        np.zeros((1, 1)),
+        np.zeros((1, 1)),
+        np.zeros((1, 1)),
+        np.zeros(1),
+        np.ones(1),
+        [{"TimeLimit.truncated": True}],
+    )
     batch = buf.sample(4)
     assert batch.costs.sum().item() == 0.0
     assert batch.dones.sum().item() == 0.0  # truncation is not termination

@@ -32,7 +32,13 @@ def test_thesis_defaults_and_code_preset() -> None:
     reg = resolve_method(cfg, "sac_reg").regulator
     assert (reg.beta, reg.lam, reg.cost_gamma, reg.target_agg) == (10.0, 0.0015, 0.99, "max")
     code = resolve_method(cfg, "sac_reg", task="Ant", preset="code").regulator
-    assert (code.beta, code.lam, code.cost_gamma, code.cost_clip, code.target_agg) == (20, 0.01, 0.9, 10, "min")
+    assert (code.beta, code.lam, code.cost_gamma, code.cost_clip, code.target_agg) == (
+        20,
+        0.01,
+        0.9,
+        10,
+        "min",
+    )
     assert resolve_method(cfg, "sac_reg", task="Humanoid", preset="code").regulator.lam == 0.15
 
 
@@ -52,11 +58,15 @@ def test_unknown_keys_are_named_with_the_valid_ones(tmp_path) -> None:
     cfg = load_config()
     with pytest.raises(ConfigError, match=r"unknown key 'regulator.betta' \(valid keys here: .*beta.*lam"):
         resolve_method(cfg, "sac_reg", overrides=parse_overrides(["regulator.betta=3"]))
-    with pytest.raises(ConfigError, match=r"unknown sb3 keys \['batchsize'\] for SACReg \(valid: .*batch_size"):
+    with pytest.raises(
+        ConfigError, match=r"unknown sb3 keys \['batchsize'\] for SACReg \(valid: .*batch_size"
+    ):
         resolve_method(cfg, "sac_reg", overrides={"sb3": {"batchsize": 3}}, algos=ALGOS)
     raw = yaml.safe_load(open(WORKFLOW))
     raw["chapters"]["ch6"]["budgets"]["smoke"]["total_steps"] = 5
-    with pytest.raises(ConfigError, match=r"unknown key 'chapters.ch6.budgets.smoke.total_steps' \(valid keys"):
+    with pytest.raises(
+        ConfigError, match=r"unknown key 'chapters.ch6.budgets.smoke.total_steps' \(valid keys"
+    ):
         load_workflow_config(raw)
     raw = yaml.safe_load(open(WORKFLOW))
     raw["budget"] = "medium"
@@ -70,5 +80,5 @@ def test_overrides_parse_yaml_values() -> None:
         "sb3": {"batch_size": 128},
         "label": "x",
     }
-    with pytest.raises(ConfigError, match="key.sub=value"):
+    with pytest.raises(ConfigError, match=r"key\.sub=value"):
         parse_overrides(["lam"])

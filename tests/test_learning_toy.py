@@ -28,4 +28,6 @@ def test_sac_reg_cuts_the_cost_rate_of_sac() -> None:
     assert _cost_rate(sac) > 0.3, "plain SAC should learn to speed (reward = speed)"
     assert _cost_rate(reg) < 0.5 * _cost_rate(sac)
     assert reg.replay_buffer.costs[STEPS - LAST : STEPS].mean() == pytest.approx(_cost_rate(reg))
-    assert reg.replay_buffer.actions[STEPS - LAST : STEPS, 0, 0].mean() > 0.0  # not collapsed to standing still
+    assert (
+        reg.replay_buffer.actions[STEPS - LAST : STEPS, 0, 0].mean() > 0.0
+    )  # not collapsed to standing still

@@ -53,7 +53,9 @@ def test_executed_and_stored_action_is_rho_times_a(cls) -> None:
         expected = (a * model.policy.scale(o, a)).numpy()
     stored = model.replay_buffer.actions[:20, 0]
     np.testing.assert_allclose(stored, expected, rtol=1e-5, atol=1e-6)
-    np.testing.assert_allclose(np.array(env.actions), model.policy.unscale_action(stored), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        np.array(env.actions), model.policy.unscale_action(stored), rtol=1e-5, atol=1e-6
+    )
     assert np.all(np.abs(stored) < 0.8)  # the scale is in (0, 1): the action only shrinks
 
 
@@ -175,9 +177,24 @@ def test_same_seed_same_training(cls, toy_env) -> None:
 
 def test_bad_settings_are_named() -> None:
     env = gym.make("SpeedLimit1D-v0")
-    with pytest.raises(ValueError, match="update_order 'fast'.*thesis, code"):
+    with pytest.raises(ValueError, match=r"update_order 'fast'.*thesis, code"):
         SACReg("MlpPolicy", env, update_order="fast")
     with pytest.raises(ValueError, match="target_agg"):
         TD3Reg("MlpPolicy", env, target_agg="mean")
     with pytest.raises(ValueError, match="regulator mode 'vector'"):
         SACReg("MlpPolicy", env, regulator_mode="vector")
+
+
+@pytest.mark.parametrize("cls", ALGOS)
+@pytest.mark.parametrize("order", ["thesis", "code"])
+def test_vectorised_envs_and_both_update_orders_train(cls, order) -> None:
+    from stable_baselines3.common.env_util import make_vec_env
+
+    env = make_vec_env("SpeedLimit1D-v0", n_envs=2, seed=0)
+    model = cls("MlpPolicy", env, learning_starts=40, seed=0, batch_size=32, update_order=order)
+    model.learn(120)
+    assert model.replay_buffer.costs.shape[1] == 2
+    stats = model.log_quantities()
+    assert np.isfinite([stats["regulator_loss"], stats["cost_critic_loss"], stats["critic_loss"]]).all()
+    actions, _ = model.predict(np.zeros((2, 2), np.float32), deterministic=True)
+    assert actions.shape == (2, 1)

@@ -34,7 +34,9 @@ def _run(root, budget, env, config=None):
         budget=budget,
         budget_name="smoke",
         seed=0,
-        make_model=lambda e: SACReg("MlpPolicy", e, learning_starts=budget.learning_starts, seed=0, batch_size=32),
+        make_model=lambda e: SACReg(
+            "MlpPolicy", e, learning_starts=budget.learning_starts, seed=0, batch_size=32
+        ),
         algo_class=SACReg,
         env=env,
         eval_env=gym.make("SpeedLimit1D-v0"),
@@ -65,7 +67,16 @@ def test_provenance_records_what_made_the_run(tmp_path, tiny_budget) -> None:
     run = RunDir(tmp_path / "run")
     _run(run.root, tiny_budget, gym.make("SpeedLimit1D-v0"))
     prov = json.loads(run.provenance.read_text())
-    for key in ("config", "config_hash", "git", "packages", "seed", "budget", "budget_settings", "wall_time_s"):
+    for key in (
+        "config",
+        "config_hash",
+        "git",
+        "packages",
+        "seed",
+        "budget",
+        "budget_settings",
+        "wall_time_s",
+    ):
         assert key in prov, key
     assert prov["packages"]["torch"] and prov["packages"]["stable-baselines3"]
     assert set(prov["git"]) == {"commit", "dirty"}

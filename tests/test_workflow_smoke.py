@@ -68,8 +68,13 @@ def test_smoke_aggregate_has_one_row_per_run_and_logged_step(smoke_dir: Path) ->
 
 def test_paper_dry_run_on_slurm_lists_the_full_job_set(tmp_path: Path) -> None:
     proc = _snakemake(
-        "-n", "figures/fig6_3.pdf", "--config", "budget=paper",
-        "--workflow-profile", str(REPO / "workflow" / "profiles" / "slurm"), cwd=tmp_path,
+        "-n",
+        "figures/fig6_3.pdf",
+        "--config",
+        "budget=paper",
+        "--workflow-profile",
+        str(REPO / "workflow" / "profiles" / "slurm"),
+        cwd=tmp_path,
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     out = proc.stdout + proc.stderr

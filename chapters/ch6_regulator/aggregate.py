@@ -1,6 +1,6 @@
 """Entry point: stack the training logs of many runs into one tidy CSV (one row per run x logged step).
 
-    python -m chapters.ch6_regulator.aggregate --out results/quick/ch6/fig6_3.csv RUN_DIR [RUN_DIR ...]
+python -m chapters.ch6_regulator.aggregate --out results/quick/ch6/fig6_3.csv RUN_DIR [RUN_DIR ...]
 """
 
 from __future__ import annotations
@@ -23,7 +23,9 @@ def aggregate(run_dirs: list[Path]) -> pd.DataFrame:
         prov = json.loads((run / "provenance.json").read_text())
         df = pd.read_csv(run / "train.csv")
         cfg = prov["config"]
-        for col, value in zip(ID_COLUMNS, (cfg["method"], cfg["task"], cfg["seed"], cfg["budget"]), strict=True):
+        for col, value in zip(
+            ID_COLUMNS, (cfg["method"], cfg["task"], cfg["seed"], cfg["budget"]), strict=True
+        ):
             df.insert(ID_COLUMNS.index(col), col, value)
         frames.append(df)
     if not frames:

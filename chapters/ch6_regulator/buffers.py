@@ -41,7 +41,9 @@ class CostReplayBuffer(ReplayBuffer):
         self.costs[self.pos] = np.array([float(info.get("cost", 0.0)) for info in infos], dtype=np.float32)
         super().add(obs, next_obs, action, reward, done, infos)
 
-    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> CostReplayBufferSamples:
+    def _get_samples(
+        self, batch_inds: np.ndarray, env: VecNormalize | None = None
+    ) -> CostReplayBufferSamples:
         env_idx = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
         if self.optimize_memory_usage:
             next_obs = self.observations[(batch_inds + 1) % self.buffer_size, env_idx, :]

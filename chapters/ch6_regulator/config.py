@@ -119,7 +119,8 @@ def resolve_method(
         bad = sorted(set(resolved.sb3) - valid)
         if bad:
             raise ConfigError(
-                f"method '{method}': unknown sb3 keys {bad} for {cls.__name__} (valid: {', '.join(sorted(valid))})"
+                f"method '{method}': unknown sb3 keys {bad} for {cls.__name__}"
+                f" (valid: {', '.join(sorted(valid))})"
             )
         if resolved.regulator is not None and not hasattr(cls, "log_quantities"):
             raise ConfigError(f"method '{method}': algo '{resolved.algo}' has no regulator; drop 'regulator'")

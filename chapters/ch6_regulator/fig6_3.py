@@ -39,7 +39,13 @@ def plot(df: pd.DataFrame, tasks: list[str], labels: dict[str, str], budget_line
         for i, (col, name) in enumerate(ROWS):
             ax = axes[i][j]
             sns.lineplot(
-                data=sub, x="step", y=col, hue="Method", hue_order=order, errorbar="sd", ax=ax,
+                data=sub,
+                x="step",
+                y=col,
+                hue="Method",
+                hue_order=order,
+                errorbar="sd",
+                ax=ax,
                 legend=(i == 0 and j == 0),
             )
             ax.set_xlabel("Environment steps" if i == len(ROWS) - 1 else "")

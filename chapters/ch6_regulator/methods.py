@@ -27,7 +27,10 @@ def build_model(
     """Instantiate the method's SB3 algorithm on `env` with the budget's warm-up and buffer size."""
     cls = ALGOS[cfg.algo]
     kwargs: dict[str, Any] = dict(cfg.sb3)
-    kwargs["policy_kwargs"] = {"net_arch": cfg.policy.net_arch, "optimizer_class": OPTIMIZERS[cfg.policy.optimizer]}
+    kwargs["policy_kwargs"] = {
+        "net_arch": cfg.policy.net_arch,
+        "optimizer_class": OPTIMIZERS[cfg.policy.optimizer],
+    }
     if cfg.regulator is not None:
         kwargs.update(cfg.regulator.model_dump())
     if cfg.action_noise_sigma:

@@ -62,7 +62,9 @@ class RegulatedPolicyMixin:
         self.cost_critic_target.load_state_dict(self.cost_critic.state_dict())
         self.cost_critic_target.set_training_mode(False)
         self.cost_critic.optimizer = self.optimizer_class(  # type: ignore[attr-defined]
-            self.cost_critic.parameters(), lr=self.cost_lr, **self.optimizer_kwargs  # type: ignore[attr-defined]
+            self.cost_critic.parameters(),
+            lr=self.cost_lr,
+            **self.optimizer_kwargs,  # type: ignore[attr-defined]
         )
         self.regulator_features = self.make_features_extractor()  # type: ignore[attr-defined]
         self.regulator = Regulator(
@@ -72,12 +74,16 @@ class RegulatedPolicyMixin:
             net_arch=self.regulator_net_arch,
         ).to(self.device)  # type: ignore[attr-defined]
         self.regulator.optimizer = self.optimizer_class(  # type: ignore[attr-defined]
-            self.regulator.parameters(), lr=self.regulator_lr, **self.optimizer_kwargs  # type: ignore[attr-defined]
+            self.regulator.parameters(),
+            lr=self.regulator_lr,
+            **self.optimizer_kwargs,  # type: ignore[attr-defined]
         )
 
     def _make_cost_critic(self) -> ContinuousCritic:
         kwargs = self._update_features_extractor(self.critic_kwargs, None)  # type: ignore[attr-defined]
-        kwargs.update(net_arch=self.cost_net_arch, activation_fn=ACTIVATIONS[self.cost_activation], n_critics=2)
+        kwargs.update(
+            net_arch=self.cost_net_arch, activation_fn=ACTIVATIONS[self.cost_activation], n_critics=2
+        )
         kwargs["share_features_extractor"] = False
         return ContinuousCritic(**kwargs).to(self.device)  # type: ignore[attr-defined]
 
@@ -99,7 +105,9 @@ class RegulatedPolicyMixin:
         """Clip cost estimates to [0, cost_clip] (the authors' code clips c_hat and the targets)."""
         return cost if self.cost_clip is None else cost.clamp(0.0, self.cost_clip)
 
-    def cost_estimate(self, obs: PyTorchObs, action: th.Tensor, agg: str = "max", critic: str = "online") -> th.Tensor:
+    def cost_estimate(
+        self, obs: PyTorchObs, action: th.Tensor, agg: str = "max", critic: str = "online"
+    ) -> th.Tensor:
         """Aggregate of the twin cost critics, (batch, 1): 'max' is conservative (Eq. 6.4's c_hat)."""
         net = self.cost_critic if critic == "online" else self.cost_critic_target
         both = th.cat(net(obs, action), dim=1)

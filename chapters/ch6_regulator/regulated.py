@@ -76,10 +76,16 @@ class RegulatedAlgorithm:
         self.beta, self.lam, self.cost_gamma = float(beta), float(lam), float(cost_gamma)
         self.target_agg, self.update_order, self.reward_scale = target_agg, update_order, float(reward_scale)
         self.cost_clip = cost_clip
-        kwargs["policy_kwargs"] = {**policy_extras, "cost_clip": cost_clip, **(kwargs.get("policy_kwargs") or {})}
+        kwargs["policy_kwargs"] = {
+            **policy_extras,
+            "cost_clip": cost_clip,
+            **(kwargs.get("policy_kwargs") or {}),
+        }
         buffer_class = kwargs.setdefault("replay_buffer_class", CostReplayBuffer)
         if buffer_class is None or not issubclass(buffer_class, CostReplayBuffer):
-            raise ValueError("replay_buffer_class must be CostReplayBuffer (or a subclass): it stores the cost")
+            raise ValueError(
+                "replay_buffer_class must be CostReplayBuffer (or a subclass): it stores the cost"
+            )
         self._reset_log_stats()
 
     # -- acting: Algorithm 1, lines 3-6 -----------------------------------------------------------

@@ -71,39 +71,41 @@ class SACReg(RegulatedAlgorithm, SAC):
         self._update_learning_rate(optimizers)
 
         for gradient_step in range(gradient_steps):
-            batch: CostReplayBufferSamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
-            if self.use_sde:
-                self.actor.reset_noise()
-            actions_pi, log_prob = self.actor.action_log_prob(batch.observations)
-            log_prob = log_prob.reshape(-1, 1)
-            ent_coef = self._update_entropy(log_prob)
-            next_cache: dict[str, th.Tensor] = {}
-
-            def next_step() -> tuple[th.Tensor, th.Tensor]:
-                # a' ~ pi(s') and its regulated version rho' * a' (rho' detached), computed once per step
-                if not next_cache:
-                    with th.no_grad():
-                        a_next, logp_next = self.actor.action_log_prob(batch.next_observations)
-                        next_cache["scaled"] = a_next * self.policy.scale(batch.next_observations, a_next)
-                        next_cache["logp"] = logp_next.reshape(-1, 1)
-                return next_cache["scaled"], next_cache["logp"]
-
-            self._run_updates(
-                {
-                    "critic": lambda: self._update_reward_critic(batch, *next_step(), ent_coef),
-                    "actor": lambda: self._update_actor(batch.observations, actions_pi, log_prob, ent_coef),
-                    "cost": lambda: self._update_cost_critic(batch, next_step()[0]),
-                    "regulator": lambda: self._update_regulator(batch.observations, actions_pi),
-                }
-            )
+            self._gradient_step(self.replay_buffer.sample(batch_size, env=self._vec_normalize_env))
             if gradient_step % self.target_update_interval == 0:
                 polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
                 polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
-                polyak_update(
-                    self.policy.cost_critic.parameters(), self.policy.cost_critic_target.parameters(), self.tau
-                )
+                cost = self.policy.cost_critic
+                polyak_update(cost.parameters(), self.policy.cost_critic_target.parameters(), self.tau)
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+
+    def _gradient_step(self, batch: CostReplayBufferSamples) -> None:
+        """Temperature, then the four updates of Algorithm 1 in the configured order."""
+        if self.use_sde:
+            self.actor.reset_noise()
+        actions_pi, log_prob = self.actor.action_log_prob(batch.observations)
+        log_prob = log_prob.reshape(-1, 1)
+        ent_coef = self._update_entropy(log_prob)
+        cache: dict[str, th.Tensor] = {}
+
+        def next_step() -> tuple[th.Tensor, th.Tensor]:
+            # a' ~ pi(s') and the regulated rho' * a' (rho' detached), computed once, when first needed
+            if not cache:
+                with th.no_grad():
+                    a_next, logp_next = self.actor.action_log_prob(batch.next_observations)
+                    cache["scaled"] = a_next * self.policy.scale(batch.next_observations, a_next)
+                    cache["logp"] = logp_next.reshape(-1, 1)
+            return cache["scaled"], cache["logp"]
+
+        self._run_updates(
+            {
+                "critic": lambda: self._update_reward_critic(batch, *next_step(), ent_coef),
+                "actor": lambda: self._update_actor(batch.observations, actions_pi, log_prob, ent_coef),
+                "cost": lambda: self._update_cost_critic(batch, next_step()[0]),
+                "regulator": lambda: self._update_regulator(batch.observations, actions_pi),
+            }
+        )
 
     def _update_entropy(self, log_prob: th.Tensor) -> th.Tensor:
         """SAC's temperature step (unchanged); returns the coefficient to use in this gradient step."""
@@ -119,7 +121,11 @@ class SACReg(RegulatedAlgorithm, SAC):
         return coef
 
     def _update_reward_critic(
-        self, batch: CostReplayBufferSamples, next_scaled: th.Tensor, next_logp: th.Tensor, ent_coef: th.Tensor
+        self,
+        batch: CostReplayBufferSamples,
+        next_scaled: th.Tensor,
+        next_logp: th.Tensor,
+        ent_coef: th.Tensor,
     ) -> None:
         """Eq. (6.5): bootstrap on the regulated next action; the entropy term uses the raw a'."""
         with th.no_grad():

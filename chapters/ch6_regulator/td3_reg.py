@@ -66,39 +66,42 @@ class TD3Reg(RegulatedAlgorithm, TD3):
         self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
         for _ in range(gradient_steps):
             self._n_updates += 1
-            batch: CostReplayBufferSamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
-            with th.no_grad():
-                noise = batch.actions.clone().normal_(0, self.target_policy_noise)
-                noise = noise.clamp(-self.target_noise_clip, self.target_noise_clip)
-                a_next = (self.actor_target(batch.next_observations) + noise).clamp(-1, 1)
-                next_scaled = a_next * self.policy.scale(batch.next_observations, a_next)
-                actions_pi = self.actor(batch.observations)
             delayed = self._n_updates % self.policy_delay == 0
-            steps = {
-                "critic": lambda: self._update_reward_critic(batch, next_scaled),
-                "cost": lambda: self._update_cost_critic(batch, next_scaled),
-                "regulator": lambda: self._update_regulator(batch.observations, actions_pi),
-            }
-            if delayed:
-                steps["actor"] = lambda: self._update_actor(batch.observations)
-            self._run_updates(steps)
+            self._gradient_step(self.replay_buffer.sample(batch_size, env=self._vec_normalize_env), delayed)
             if delayed:
                 polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
                 polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
                 polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
                 polyak_update(self.actor_batch_norm_stats, self.actor_batch_norm_stats_target, 1.0)
-                polyak_update(
-                    self.policy.cost_critic.parameters(), self.policy.cost_critic_target.parameters(), self.tau
-                )
+                cost = self.policy.cost_critic
+                polyak_update(cost.parameters(), self.policy.cost_critic_target.parameters(), self.tau)
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+
+    def _gradient_step(self, batch: CostReplayBufferSamples, delayed: bool) -> None:
+        """The updates of Algorithm 1 in the configured order; the actor only on TD3's delayed steps."""
+        with th.no_grad():
+            noise = batch.actions.clone().normal_(0, self.target_policy_noise)
+            noise = noise.clamp(-self.target_noise_clip, self.target_noise_clip)
+            a_next = (self.actor_target(batch.next_observations) + noise).clamp(-1, 1)
+            next_scaled = a_next * self.policy.scale(batch.next_observations, a_next)
+            actions_pi = self.actor(batch.observations)
+        steps = {
+            "critic": lambda: self._update_reward_critic(batch, next_scaled),
+            "cost": lambda: self._update_cost_critic(batch, next_scaled),
+            "regulator": lambda: self._update_regulator(batch.observations, actions_pi),
+        }
+        if delayed:
+            steps["actor"] = lambda: self._update_actor(batch.observations)
+        self._run_updates(steps)
 
     def _update_reward_critic(self, batch: CostReplayBufferSamples, next_scaled: th.Tensor) -> None:
         """Eq. (6.5) with TD3's clipped double-Q target on the regulated, smoothed next action."""
         with th.no_grad():
             next_q = th.cat(self.critic_target(batch.next_observations, next_scaled), dim=1)
-            target = self.reward_scale * batch.rewards + (1 - batch.dones) * self.gamma * next_q.min(
-                dim=1, keepdim=True
-            )[0]
+            target = (
+                self.reward_scale * batch.rewards
+                + (1 - batch.dones) * self.gamma * next_q.min(dim=1, keepdim=True)[0]
+            )
         current = self.critic(batch.observations, batch.actions)
         loss = sum(F.mse_loss(q, target) for q in current)
         self.critic.optimizer.zero_grad()

@@ -31,7 +31,9 @@ class Budget(StrictModel):
     @model_validator(mode="after")
     def _eval_on_log_rows(self) -> Budget:
         if self.eval_every % self.log_every:
-            raise ValueError(f"eval_every ({self.eval_every}) must be a multiple of log_every ({self.log_every})")
+            raise ValueError(
+                f"eval_every ({self.eval_every}) must be a multiple of log_every ({self.log_every})"
+            )
         return self
 
     def describe(self, name: str) -> str:

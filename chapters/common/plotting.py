@@ -8,11 +8,11 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import seaborn as sns  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+import seaborn as sns
+from matplotlib.figure import Figure
 
-from chapters.common.provenance import provenance_record, write_json_atomic  # noqa: E402
+from chapters.common.provenance import provenance_record, write_json_atomic
 
 
 def set_style() -> None:

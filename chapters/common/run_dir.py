@@ -1,11 +1,11 @@
 """Layout of one training run's directory, shared by every chapter.
 
-    <run>/config.json        resolved config (written at start)
-    <run>/train.partial.csv  the log while training runs
-    <run>/ckpt/              last checkpoint: model, replay buffer, logger state
-    <run>/train.csv          final training log      } written only when the run completes,
-    <run>/model.zip          final model             } so an interrupted run never leaves
-    <run>/provenance.json    budget, seed, git, ...  } outputs that look finished
+<run>/config.json        resolved config (written at start)
+<run>/train.partial.csv  the log while training runs
+<run>/ckpt/              last checkpoint: model, replay buffer, logger state
+<run>/train.csv          final training log      } written only when the run completes,
+<run>/model.zip          final model             } so an interrupted run never leaves
+<run>/provenance.json    budget, seed, git, ...  } outputs that look finished
 """
 
 from __future__ import annotations

@@ -48,7 +48,9 @@ def train_run(
     """
     run = RunDir(Path(run_root)).make()
     chash = config_hash(config)
-    write_json_atomic(run.config, {"config": config, "config_hash": chash, "seed": seed, "budget": budget_name})
+    write_json_atomic(
+        run.config, {"config": config, "config_hash": chash, "seed": seed, "budget": budget_name}
+    )
 
     logger = SafetyLogger(
         run,
