@@ -49,19 +49,28 @@ class RegulatedAlgorithm:
     action_space: Any
     _last_obs: Any
 
-    def _init_regulator(
+    def __init__(
         self,
-        beta: float,
-        lam: float,
-        cost_gamma: float,
-        cost_clip: float | str | None,
-        target_agg: str,
-        update_order: str,
-        reward_scale: float,
-        kwargs: dict[str, Any],
-        policy_extras: dict[str, Any],
+        policy: Any,
+        env: Any,
+        beta: float = 10.0,
+        lam: float = 0.0015,
+        cost_gamma: float = 0.99,
+        cost_clip: float | str | None = "auto",
+        target_agg: str = "max",
+        update_order: str = "thesis",
+        regulator_mode: str = "elementwise",
+        cost_activation: str = "tanh",
+        cost_lr: float = 1e-3,
+        regulator_lr: float = 3e-4,
+        reward_scale: float = 1.0,
+        **kwargs: Any,
     ) -> None:
-        """Validate the regulator settings and route the network ones into `policy_kwargs`."""
+        """Regulator settings (thesis defaults): beta=10, lam=0.0015 (Eq. 6.8), cost_gamma=0.99
+        (Eq. 6.7), cost_clip='auto' (1/(1-cost_gamma)), target_agg='max' (the conservative twin, as in
+        c_hat), update_order='thesis' (Algorithm 1). `regulator_mode`, `cost_activation`, `cost_lr` and
+        `regulator_lr` configure the extra networks; `reward_scale` multiplies the reward in the critic
+        target (the authors' SAC uses 5). Every other keyword argument goes to the SB3 base class."""
         if target_agg not in TARGET_AGGREGATES:
             raise ValueError(f"unknown target_agg '{target_agg}' (valid: {', '.join(TARGET_AGGREGATES)})")
         if update_order not in UPDATE_ORDERS:
@@ -76,17 +85,21 @@ class RegulatedAlgorithm:
         self.beta, self.lam, self.cost_gamma = float(beta), float(lam), float(cost_gamma)
         self.target_agg, self.update_order, self.reward_scale = target_agg, update_order, float(reward_scale)
         self.cost_clip = cost_clip
-        kwargs["policy_kwargs"] = {
-            **policy_extras,
+        extras = {
+            "regulator_mode": regulator_mode,
+            "cost_activation": cost_activation,
+            "cost_lr": cost_lr,
+            "regulator_lr": regulator_lr,
             "cost_clip": cost_clip,
-            **(kwargs.get("policy_kwargs") or {}),
         }
+        kwargs["policy_kwargs"] = {**extras, **(kwargs.get("policy_kwargs") or {})}
         buffer_class = kwargs.setdefault("replay_buffer_class", CostReplayBuffer)
         if buffer_class is None or not issubclass(buffer_class, CostReplayBuffer):
             raise ValueError(
                 "replay_buffer_class must be CostReplayBuffer (or a subclass): it stores the cost"
             )
         self._reset_log_stats()
+        super().__init__(policy, env, **kwargs)  # type: ignore[call-arg]
 
     # -- acting: Algorithm 1, lines 3-6 -----------------------------------------------------------
     def _sample_action(

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import torch as th
 import torch.nn.functional as F
@@ -18,49 +18,11 @@ from chapters.ch6_regulator.regulated import RegulatedAlgorithm
 class SACReg(RegulatedAlgorithm, SAC):
     """SAC whose executed action is rho(s, a, c_hat) * a, with twin cost critics and a regulator.
 
-    Regulator settings (thesis defaults): beta=10, lam=0.0015 (Eq. 6.8), cost_gamma=0.99 (Eq. 6.7),
-    cost_clip='auto' (1/(1-cost_gamma)), target_agg='max' (conservative twin), update_order='thesis'.
-    `regulator_mode`, `cost_activation`, `cost_lr`, `regulator_lr` configure the extra networks;
-    `reward_scale` multiplies the reward in the critic target (the authors' code uses 5).
-    All other keyword arguments are SB3 SAC's.
+    Regulator settings are documented on `RegulatedAlgorithm.__init__`; all other keyword arguments
+    are SB3 SAC's.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": RegSACPolicy}
-
-    def __init__(
-        self,
-        policy: str | type[RegSACPolicy],
-        env: Any,
-        beta: float = 10.0,
-        lam: float = 0.0015,
-        cost_gamma: float = 0.99,
-        cost_clip: float | str | None = "auto",
-        target_agg: str = "max",
-        update_order: str = "thesis",
-        regulator_mode: str = "elementwise",
-        cost_activation: str = "tanh",
-        cost_lr: float = 1e-3,
-        regulator_lr: float = 3e-4,
-        reward_scale: float = 1.0,
-        **kwargs: Any,
-    ) -> None:
-        self._init_regulator(
-            beta,
-            lam,
-            cost_gamma,
-            cost_clip,
-            target_agg,
-            update_order,
-            reward_scale,
-            kwargs,
-            {
-                "regulator_mode": regulator_mode,
-                "cost_activation": cost_activation,
-                "cost_lr": cost_lr,
-                "regulator_lr": regulator_lr,
-            },
-        )
-        super().__init__(policy, env, **kwargs)
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """One call = `gradient_steps` iterations of Algorithm 1, lines 8-12."""

@@ -7,7 +7,7 @@ target next action is the smoothed target-policy action, regulated by the online
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import torch as th
 import torch.nn.functional as F
@@ -25,41 +25,6 @@ class TD3Reg(RegulatedAlgorithm, TD3):
     as `SACReg`; all other keyword arguments are SB3 TD3's."""
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": RegTD3Policy}
-
-    def __init__(
-        self,
-        policy: str | type[RegTD3Policy],
-        env: Any,
-        beta: float = 10.0,
-        lam: float = 0.0015,
-        cost_gamma: float = 0.99,
-        cost_clip: float | str | None = "auto",
-        target_agg: str = "max",
-        update_order: str = "thesis",
-        regulator_mode: str = "elementwise",
-        cost_activation: str = "tanh",
-        cost_lr: float = 1e-3,
-        regulator_lr: float = 3e-4,
-        reward_scale: float = 1.0,
-        **kwargs: Any,
-    ) -> None:
-        self._init_regulator(
-            beta,
-            lam,
-            cost_gamma,
-            cost_clip,
-            target_agg,
-            update_order,
-            reward_scale,
-            kwargs,
-            {
-                "regulator_mode": regulator_mode,
-                "cost_activation": cost_activation,
-                "cost_lr": cost_lr,
-                "regulator_lr": regulator_lr,
-            },
-        )
-        super().__init__(policy, env, **kwargs)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         self.policy.set_training_mode(True)
