@@ -81,6 +81,7 @@ def test_paper_dry_run_on_slurm_lists_the_full_job_set(tmp_path: Path) -> None:
     n_train = len(CFG["figures"]["fig6_3"]["tasks"]) * len(CFG["figures"]["fig6_3"]["methods"]) * 3
     assert any(line.split()[:2] == ["ch6_train", str(n_train)] for line in out.splitlines()), out[-2000:]
     assert "results/paper/ch6/runs/Humanoid/td3_reg/seed2/train.csv" in out
+    assert out.count("1,000,000 env steps (budget paper)") == n_train
 
 
 def test_bad_budget_fails_before_any_job(tmp_path: Path) -> None:

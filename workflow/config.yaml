@@ -6,6 +6,7 @@ chapters:
   ch6:
     method_config: chapters/ch6_regulator/configs/ch6.yaml
     env_version: v1                      # the thesis uses Safety*Velocity-v1 (Sec. 6.5.7)
+    train_gpus: 0                        # set 1 on a GPU cluster; runs use the GPU when present (device=auto)
     budgets:
       smoke:                             # CI: every method x task runs end to end in seconds
         total_timesteps: 300

@@ -61,6 +61,7 @@ class ChapterWorkflow(StrictModel):
 
     method_config: str = Field(description="path of the chapter's method config (YAML)")
     env_version: str = "v1"
+    train_gpus: int = Field(0, ge=0, description="GPUs each training job requests (SLURM resource `gpu`)")
     budgets: dict[BudgetName, Budget]
     figures: dict[str, FigureSpec] = Field(default_factory=dict)
 

@@ -28,11 +28,14 @@ rule ch6_train:
         run=CH6_RUNS,
         version=CH6.env_version,
         method_config=repo_path(CH6.method_config),
+    message:
+        f"ch6: train {{wildcards.method}} on {{wildcards.task}}, seed {{wildcards.seed}}:"
+        f" {CH6_BUDGET.total_timesteps:,} env steps (budget {BUDGET})"
     threads: 1
     resources:
         mem_mb=lambda wc: train_mem_mb(CH6_BUDGET),
         runtime=lambda wc: train_runtime_min(CH6_BUDGET),
-        gpu=0,
+        gpu=CH6.train_gpus,
     shell:
         "{PY} -m chapters.ch6_regulator.train --method {wildcards.method} --task {wildcards.task}"
         " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {WORKFLOW_CONFIG}"
