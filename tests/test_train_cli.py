@@ -26,10 +26,9 @@ def _budget_file(tmp_path: Path) -> Path:
 
 
 def _cmd(budget_file: Path, out: Path) -> list[str]:
-    return [
-        sys.executable, "-m", "chapters.ch6_regulator.train", "--method", "sac_reg", "--task", "SpeedLimit1D",
-        "--seed", "0", "--budget", "smoke", "--budget-file", str(budget_file), "--out", str(out), "--no-progress",
-    ]  # fmt: skip
+    args = "--method sac_reg --task SpeedLimit1D --seed 0 --budget smoke --no-progress".split()
+    return [sys.executable, "-m", "chapters.ch6_regulator.train", *args, "--budget-file", str(budget_file),
+            "--out", str(out)]  # fmt: skip
 
 
 def test_sigterm_checkpoints_and_rerun_resumes(tmp_path: Path) -> None:
