@@ -10,62 +10,37 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.policies import ContinuousCritic
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.sac.policies import SACPolicy
 from stable_baselines3.td3.policies import TD3Policy
-from torch import nn
 
 from chapters.ch6_regulator.regulator import Regulator, RegulatorMode
+from chapters.common.cost_critic import CostCriticPolicyMixin
 
-ACTIVATIONS: dict[str, type[nn.Module]] = {"tanh": nn.Tanh, "relu": nn.ReLU}
 
+class RegulatedPolicyMixin(CostCriticPolicyMixin):
+    """Twin cost critics (`CostCriticPolicyMixin`) plus the `regulator` rho(s, a, c_hat).
 
-class RegulatedPolicyMixin:
-    """Adds `cost_critic`, `cost_critic_target` and `regulator` to an SB3 actor-critic policy.
-
-    Extra keyword arguments (all saved with the model):
-    regulator_mode: 'elementwise' (Eq. 6.4) or 'scalar' (Sec. 6.5.6 ablation);
-    cost_net_arch / regulator_net_arch: hidden layers (thesis: [256, 256]);
-    cost_activation: 'tanh' (thesis Sec. 6.4.3) or 'relu' (authors' code);
-    cost_clip: upper clip of c_hat and of the cost estimates (None: no clip);
-    cost_lr / regulator_lr: learning rates of the cost critics (1e-3) and the regulator (3e-4).
+    Extra keyword arguments (all saved with the model): regulator_mode 'elementwise' (Eq. 6.4) or
+    'scalar' (Sec. 6.5.6 ablation); regulator_net_arch (thesis: [256, 256]); regulator_lr (3e-4); and
+    the cost-critic ones of `CostCriticPolicyMixin` (thesis: Tanh cost critics, lr 1e-3).
     """
 
     def __init__(
         self,
         *args: Any,
         regulator_mode: RegulatorMode = "elementwise",
-        cost_net_arch: list[int] | None = None,
         regulator_net_arch: list[int] | None = None,
-        cost_activation: str = "tanh",
-        cost_clip: float | None = None,
-        cost_lr: float = 1e-3,
         regulator_lr: float = 3e-4,
         **kwargs: Any,
     ) -> None:
-        if cost_activation not in ACTIVATIONS:
-            raise ValueError(f"unknown cost_activation '{cost_activation}' (valid: {', '.join(ACTIVATIONS)})")
         self.regulator_mode = regulator_mode
-        self.cost_net_arch = cost_net_arch or [256, 256]
         self.regulator_net_arch = regulator_net_arch or [256, 256]
-        self.cost_activation = cost_activation
-        self.cost_clip = cost_clip
-        self.cost_lr = cost_lr
         self.regulator_lr = regulator_lr
-        super().__init__(*args, **kwargs)  # type: ignore[call-arg]
+        super().__init__(*args, n_cost_critics=2, **kwargs)
 
     def _build(self, lr_schedule: Schedule) -> None:
-        super()._build(lr_schedule)  # type: ignore[misc]
-        self.cost_critic = self._make_cost_critic()
-        self.cost_critic_target = self._make_cost_critic()
-        self.cost_critic_target.load_state_dict(self.cost_critic.state_dict())
-        self.cost_critic_target.set_training_mode(False)
-        self.cost_critic.optimizer = self.optimizer_class(  # type: ignore[attr-defined]
-            self.cost_critic.parameters(),
-            lr=self.cost_lr,
-            **self.optimizer_kwargs,  # type: ignore[attr-defined]
-        )
+        super()._build(lr_schedule)
         self.regulator_features = self.make_features_extractor()  # type: ignore[attr-defined]
         self.regulator = Regulator(
             self.regulator_features.features_dim,
@@ -79,41 +54,17 @@ class RegulatedPolicyMixin:
             **self.optimizer_kwargs,  # type: ignore[attr-defined]
         )
 
-    def _make_cost_critic(self) -> ContinuousCritic:
-        kwargs = self._update_features_extractor(self.critic_kwargs, None)  # type: ignore[attr-defined]
-        kwargs.update(
-            net_arch=self.cost_net_arch, activation_fn=ACTIVATIONS[self.cost_activation], n_critics=2
-        )
-        kwargs["share_features_extractor"] = False
-        return ContinuousCritic(**kwargs).to(self.device)  # type: ignore[attr-defined]
-
     def _get_constructor_parameters(self) -> dict[str, Any]:
-        data = super()._get_constructor_parameters()  # type: ignore[misc]
+        data = super()._get_constructor_parameters()
+        data.pop("n_cost_critics", None)  # always twin critics here
         data.update(
             regulator_mode=self.regulator_mode,
-            cost_net_arch=self.cost_net_arch,
             regulator_net_arch=self.regulator_net_arch,
-            cost_activation=self.cost_activation,
-            cost_clip=self.cost_clip,
-            cost_lr=self.cost_lr,
             regulator_lr=self.regulator_lr,
         )
         return data
 
     # -- Eq. (6.4) -------------------------------------------------------------------------------
-    def clip_cost(self, cost: th.Tensor) -> th.Tensor:
-        """Clip cost estimates to [0, cost_clip] (the authors' code clips c_hat and the targets)."""
-        return cost if self.cost_clip is None else cost.clamp(0.0, self.cost_clip)
-
-    def cost_estimate(
-        self, obs: PyTorchObs, action: th.Tensor, agg: str = "max", critic: str = "online"
-    ) -> th.Tensor:
-        """Aggregate of the twin cost critics, (batch, 1): 'max' is conservative (Eq. 6.4's c_hat)."""
-        net = self.cost_critic if critic == "online" else self.cost_critic_target
-        both = th.cat(net(obs, action), dim=1)
-        value = both.max(dim=1, keepdim=True)[0] if agg == "max" else both.min(dim=1, keepdim=True)[0]
-        return self.clip_cost(value)
-
     def scale_with_cost(self, obs: PyTorchObs, action: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """(rho(s, a, c_hat), c_hat) with c_hat = max(Q_c1, Q_c2)(s, a) from the online cost critics.
 

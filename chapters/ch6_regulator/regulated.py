@@ -15,8 +15,8 @@ import torch as th
 import torch.nn.functional as F
 from stable_baselines3.common.noise import ActionNoise
 
-from chapters.ch6_regulator.buffers import CostReplayBuffer, CostReplayBufferSamples
 from chapters.ch6_regulator.regulator import regulator_loss
+from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSamples
 
 #: Order of the updates inside one gradient step. 'thesis' is Algorithm 1 (reward critic and actor,
 #: then cost critics, then regulator); 'code' is the authors' released SAC-Regulator.

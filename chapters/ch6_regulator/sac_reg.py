@@ -10,9 +10,9 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.utils import polyak_update
 
-from chapters.ch6_regulator.buffers import CostReplayBufferSamples
 from chapters.ch6_regulator.policies import RegSACPolicy
 from chapters.ch6_regulator.regulated import RegulatedAlgorithm
+from chapters.common.cost_buffer import CostReplayBufferSamples
 
 
 class SACReg(RegulatedAlgorithm, SAC):

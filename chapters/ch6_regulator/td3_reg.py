@@ -15,9 +15,9 @@ from stable_baselines3 import TD3
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.utils import polyak_update
 
-from chapters.ch6_regulator.buffers import CostReplayBufferSamples
 from chapters.ch6_regulator.policies import RegTD3Policy
 from chapters.ch6_regulator.regulated import RegulatedAlgorithm
+from chapters.common.cost_buffer import CostReplayBufferSamples
 
 
 class TD3Reg(RegulatedAlgorithm, TD3):

@@ -1,4 +1,4 @@
-"""Replay buffer that stores the per-step cost next to the reward (Algorithm 1, line 6)."""
+"""Replay buffer that stores the per-step cost next to the reward (thesis Algorithm 1, line 6)."""
 
 from __future__ import annotations
 
