@@ -16,6 +16,8 @@ WORKFLOW = "workflow/config.yaml"
 
 def test_shipped_configs_load() -> None:
     cfg = load_config()
+    for method in cfg.methods:
+        resolve_method(cfg, method, algos=ALGOS)
     wf = load_workflow_config(WORKFLOW)
     for spec in wf.chapters["ch6"].figures.values():
         for method in spec.methods:

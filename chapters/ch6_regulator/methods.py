@@ -15,9 +15,16 @@ from chapters.ch6_regulator.config import MethodConfig
 from chapters.ch6_regulator.sac_reg import SACReg
 from chapters.ch6_regulator.td3_reg import TD3Reg
 from chapters.common.budget import Budget
+from chapters.common.sac_lagrangian import SACLagrangian
 
 #: algo name -> SB3 class. Baselines of later issues register here.
-ALGOS: dict[str, type[BaseAlgorithm]] = {"sac_reg": SACReg, "td3_reg": TD3Reg, "sac": SAC, "td3": TD3}
+ALGOS: dict[str, type[BaseAlgorithm]] = {
+    "sac_reg": SACReg,
+    "td3_reg": TD3Reg,
+    "sac": SAC,
+    "td3": TD3,
+    "sac_lag": SACLagrangian,  # multiplier chosen in the method's sb3 kwargs: 'lag' or 'pid'
+}
 OPTIMIZERS: dict[str, type[th.optim.Optimizer]] = {"adam": th.optim.Adam, "adamw": th.optim.AdamW}
 
 

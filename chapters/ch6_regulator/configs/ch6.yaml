@@ -69,6 +69,38 @@ methods:
     sb3: {learning_rate: 3.0e-4, batch_size: 256, buffer_size: 1000000, gamma: 0.99, tau: 0.005, ent_coef: auto_0.1}
     policy: {net_arch: [256, 256], optimizer: adamw}
     regulator: {regulator_mode: scalar, reward_scale: 5.0}
+  sac_lag:                       # off-policy Lagrangian SAC (OmniSafe SACLag defaults; baselines.md)
+    algo: sac_lag
+    label: SAC-Lag
+    sb3:
+      learning_rate: 3.0e-4
+      batch_size: 256
+      buffer_size: 1000000
+      gamma: 0.99
+      tau: 0.005
+      ent_coef: 0.2              # OmniSafe: alpha fixed at 0.2
+      multiplier: lag
+      cost_limit: 25.0           # OmniSafe default, per 1000-step episode
+      multiplier_kwargs: {lr: 1.0e-5, lambda_init: 0.001}
+      multiplier_start: 200000   # OmniSafe: 100 warm-up epochs of 2000 steps
+      policy_delay: 2
+    policy: {net_arch: [256, 256], optimizer: adam}
+  sac_pid:                       # the same with the PID Lagrangian (OmniSafe SACPID)
+    algo: sac_lag
+    label: SAC-PID
+    sb3:
+      learning_rate: 1.0e-4      # OmniSafe: actor 1e-4 (SB3 SAC has one learning rate for all nets)
+      batch_size: 256
+      buffer_size: 1000000
+      gamma: 0.99
+      tau: 0.005
+      ent_coef: 0.2
+      multiplier: pid
+      cost_limit: 25.0
+      multiplier_kwargs: {kp: 1.0e-6, ki: 1.0e-7, kd: 1.0e-7, lambda_init: 0.001}
+      multiplier_start: 200000
+      policy_delay: 2
+    policy: {net_arch: [256, 256], optimizer: adam}
 
 presets:
   code:

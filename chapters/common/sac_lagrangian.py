@@ -1,0 +1,190 @@
+"""SAC-Lag and SAC-PID: off-policy Lagrangian SAC with one cost critic (OmniSafe's formulation).
+
+Actor loss (alpha * log pi - min Q_r + lambda * Q_c(s, a~pi)) / (1 + lambda); cost critic target
+c + gamma_c (1 - done) Q_c,target(s', pi_det(s')); lambda from the mean cost of the last
+`cost_window` training episodes at every env step after `multiplier_start` steps, by gradient ascent
+('lag') or the PID Lagrangian ('pid'). Baselines of thesis chapters 5 and 6; defaults in baselines.md.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any, ClassVar
+
+import numpy as np
+import torch as th
+import torch.nn.functional as F
+from stable_baselines3 import SAC
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.utils import polyak_update
+from stable_baselines3.sac.policies import SACPolicy
+
+from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSamples
+from chapters.common.cost_critic import CostCriticPolicyMixin
+from chapters.common.lagrangian import GradientLagrangian, PIDLagrangian
+
+MULTIPLIERS = ("lag", "pid")
+
+
+class CostSACPolicy(CostCriticPolicyMixin, SACPolicy):
+    """SAC policy with one ReLU cost critic by default (OmniSafe's off-policy Lagrangian SAC)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("n_cost_critics", 1)
+        kwargs.setdefault("cost_activation", "relu")
+        super().__init__(*args, **kwargs)
+
+
+class SACLagrangian(SAC):
+    """SAC with a Lagrangian cost penalty. `multiplier='lag'` is SAC-Lag, `'pid'` is SAC-PID.
+
+    cost_limit: d per episode (OmniSafe 25); multiplier_kwargs: passed to `GradientLagrangian`
+    (lr, lambda_init, upper) or `PIDLagrangian` (kp, ki, kd, ...); cost_gamma: Q_c's discount;
+    policy_delay: actor and target updates every n-th gradient step (OmniSafe 2); max_grad_norm: clip
+    of the critics' gradients (OmniSafe 40). Other keyword arguments are SB3 SAC's.
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": CostSACPolicy}
+
+    def __init__(
+        self,
+        policy: Any,
+        env: Any,
+        multiplier: str = "lag",
+        cost_limit: float = 25.0,
+        multiplier_kwargs: dict[str, Any] | None = None,
+        cost_gamma: float = 0.99,
+        cost_window: int = 10,
+        multiplier_start: int = 0,
+        policy_delay: int = 1,
+        max_grad_norm: float | None = 40.0,
+        **kwargs: Any,
+    ) -> None:
+        if multiplier not in MULTIPLIERS:
+            raise ValueError(f"unknown multiplier '{multiplier}' (valid: {', '.join(MULTIPLIERS)})")
+        mk = dict(multiplier_kwargs or {})
+        self.lagrangian = (
+            GradientLagrangian(cost_limit, **mk) if multiplier == "lag" else PIDLagrangian(cost_limit, **mk)
+        )
+        self.multiplier, self.cost_limit, self.cost_gamma = multiplier, cost_limit, cost_gamma
+        self.multiplier_start, self.policy_delay, self.max_grad_norm = (
+            multiplier_start,
+            policy_delay,
+            max_grad_norm,
+        )
+        self.episode_costs: deque[float] = deque(maxlen=cost_window)
+        self._running_cost: np.ndarray | None = None
+        self._stats: dict[str, list[float]] = {}
+        kwargs.setdefault("replay_buffer_class", CostReplayBuffer)
+        super().__init__(policy, env, **kwargs)
+
+    # -- the multiplier follows the training episodes' cost -----------------------------------------
+    def _store_transition(
+        self,
+        replay_buffer: Any,
+        buffer_action: np.ndarray,
+        new_obs: Any,
+        reward: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """Track training-episode costs and step the multiplier (every env step), then store."""
+        costs = np.array([float(info.get("cost", 0.0)) for info in infos])
+        if self._running_cost is None:
+            self._running_cost = np.zeros(len(infos))
+        self._running_cost += costs
+        for i in np.flatnonzero(dones):
+            self.episode_costs.append(float(self._running_cost[i]))
+            self._running_cost[i] = 0.0
+        if self.episode_costs and self.num_timesteps >= self.multiplier_start:
+            self.lagrangian.update(float(np.mean(self.episode_costs)))
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+
+    # -- learning -------------------------------------------------------------------------------
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        self.policy.set_training_mode(True)
+        optimizers = [self.actor.optimizer, self.critic.optimizer]
+        if self.ent_coef_optimizer is not None:
+            optimizers.append(self.ent_coef_optimizer)
+        self._update_learning_rate(optimizers)
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            self._gradient_step(self.replay_buffer.sample(batch_size, env=self._vec_normalize_env))
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+
+    def _gradient_step(self, batch: CostReplayBufferSamples) -> None:
+        actions_pi, log_prob = self.actor.action_log_prob(batch.observations)
+        log_prob = log_prob.reshape(-1, 1)
+        ent_coef = self._entropy_step(log_prob)
+        with th.no_grad():
+            next_a, next_logp = self.actor.action_log_prob(batch.next_observations)
+            next_q = th.cat(self.critic_target(batch.next_observations, next_a), dim=1).min(1, keepdim=True)[
+                0
+            ]
+            target_q = batch.rewards + (1 - batch.dones) * self.gamma * (
+                next_q - ent_coef * next_logp.reshape(-1, 1)
+            )
+            next_det = self.actor(batch.next_observations, deterministic=True)
+            next_c = self.policy.cost_estimate(batch.next_observations, next_det, "max", critic="target")
+            target_c = batch.costs + (1 - batch.dones) * self.cost_gamma * next_c
+        self._critic_step(
+            self.critic, self.critic(batch.observations, batch.actions), target_q, "critic_loss"
+        )
+        cost_critic = self.policy.cost_critic
+        self._critic_step(
+            cost_critic, cost_critic(batch.observations, batch.actions), target_c, "cost_critic_loss"
+        )
+        if self._n_updates % self.policy_delay == 0:
+            lam = self.lagrangian.value
+            q_pi = th.cat(self.critic(batch.observations, actions_pi), dim=1).min(1, keepdim=True)[0]
+            qc_pi = self.policy.cost_estimate(batch.observations, actions_pi, "max")
+            loss = ((ent_coef * log_prob - q_pi + lam * qc_pi) / (1 + lam)).mean()
+            self.actor.optimizer.zero_grad()
+            loss.backward()
+            self.actor.optimizer.step()
+            self._log("actor_loss", loss.item())
+            polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+            polyak_update(cost_critic.parameters(), self.policy.cost_critic_target.parameters(), self.tau)
+            polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+
+    def _entropy_step(self, log_prob: th.Tensor) -> th.Tensor:
+        if self.ent_coef_optimizer is None or self.log_ent_coef is None:
+            return self.ent_coef_tensor
+        coef = th.exp(self.log_ent_coef.detach())
+        loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
+        self.ent_coef_optimizer.zero_grad()
+        loss.backward()
+        self.ent_coef_optimizer.step()
+        return coef
+
+    def _critic_step(self, net: Any, current: tuple[th.Tensor, ...], target: th.Tensor, key: str) -> None:
+        loss = sum(F.mse_loss(q, target) for q in current)
+        net.optimizer.zero_grad()
+        loss.backward()
+        if self.max_grad_norm is not None:
+            th.nn.utils.clip_grad_norm_(net.parameters(), self.max_grad_norm)
+        net.optimizer.step()
+        self._log(key, loss.item())
+
+    # -- logging and saving -----------------------------------------------------------------------
+    def _log(self, key: str, value: float) -> None:
+        self._stats.setdefault(key, []).append(value)
+
+    def log_quantities(self) -> dict[str, float]:
+        """Columns for the training CSV: lambda, the window's mean episode cost, and mean losses."""
+        out = {
+            "lagrange_multiplier": self.lagrangian.value,
+            "window_episode_cost": float(np.mean(self.episode_costs)) if self.episode_costs else float("nan"),
+        }
+        for key in ("critic_loss", "cost_critic_loss", "actor_loss"):
+            values = self._stats.get(key)
+            out[key] = float(np.mean(values)) if values else float("nan")
+        self._stats = {}
+        return out
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_stats", "_running_cost"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts, variables = super()._get_torch_save_params()
+        return [*state_dicts, "policy.cost_critic.optimizer"], variables
