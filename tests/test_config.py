@@ -84,3 +84,19 @@ def test_overrides_parse_yaml_values() -> None:
     }
     with pytest.raises(ConfigError, match=r"key\.sub=value"):
         parse_overrides(["lam"])
+
+
+def test_every_configured_method_builds_on_a_smoke_budget(tiny_budget) -> None:
+    import gymnasium as gym
+
+    from chapters.ch6_regulator.methods import build_model
+
+    cfg = load_config()
+    for method in cfg.methods:
+        model = build_model(
+            resolve_method(cfg, method, algos=ALGOS), gym.make("SpeedLimit1D-v0"), 0, tiny_budget
+        )
+        if hasattr(model, "n_steps"):
+            assert model.n_steps <= tiny_budget.total_timesteps
+        else:
+            assert model.learning_starts == tiny_budget.learning_starts

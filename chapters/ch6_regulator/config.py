@@ -35,6 +35,7 @@ class PolicySettings(StrictModel):
 
     net_arch: list[int] = Field(default_factory=lambda: [256, 256])
     optimizer: Literal["adam", "adamw"] = "adam"
+    activation: Literal["relu", "tanh"] | None = Field(None, description="None: the SB3 algorithm's default")
 
 
 class MethodConfig(StrictModel):

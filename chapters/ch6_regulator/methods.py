@@ -10,7 +10,9 @@ import torch as th
 from stable_baselines3 import SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
+from chapters.ch6_regulator.baselines import PPOPID
 from chapters.ch6_regulator.config import MethodConfig
 from chapters.ch6_regulator.sac_reg import SACReg
 from chapters.ch6_regulator.td3_reg import TD3Reg
@@ -24,7 +26,9 @@ ALGOS: dict[str, type[BaseAlgorithm]] = {
     "sac": SAC,
     "td3": TD3,
     "sac_lag": SACLagrangian,  # multiplier chosen in the method's sb3 kwargs: 'lag' or 'pid'
+    "ppo_pid": PPOPID,
 }
+ACTIVATIONS: dict[str, type[th.nn.Module]] = {"relu": th.nn.ReLU, "tanh": th.nn.Tanh}
 OPTIMIZERS: dict[str, type[th.optim.Optimizer]] = {"adam": th.optim.Adam, "adamw": th.optim.AdamW}
 
 
@@ -43,7 +47,11 @@ def build_model(
     if cfg.action_noise_sigma:
         dim = int(np.prod(env.action_space.shape))
         kwargs["action_noise"] = NormalActionNoise(np.zeros(dim), cfg.action_noise_sigma * np.ones(dim))
-    kwargs["learning_starts"] = budget.learning_starts
-    if budget.buffer_size is not None:
-        kwargs["buffer_size"] = min(int(kwargs.get("buffer_size", 1_000_000)), budget.buffer_size)
+    if issubclass(cls, OffPolicyAlgorithm):  # warm-up and replay size come from the budget
+        kwargs["learning_starts"] = budget.learning_starts
+        if budget.buffer_size is not None:
+            kwargs["buffer_size"] = min(int(kwargs.get("buffer_size", 1_000_000)), budget.buffer_size)
+    elif "n_steps" in kwargs:  # a rollout never longer than the run, so short budgets stop on time
+        kwargs["n_steps"] = min(int(kwargs["n_steps"]), budget.total_timesteps)
+        kwargs["batch_size"] = min(int(kwargs.get("batch_size", 64)), kwargs["n_steps"])
     return cls("MlpPolicy", env, seed=seed, device=device, verbose=0, **kwargs)

@@ -101,6 +101,23 @@ methods:
       multiplier_start: 200000
       policy_delay: 2
     policy: {net_arch: [256, 256], optimizer: adam}
+  ppo_pid:                       # PPO with the PID Lagrangian (OmniSafe CPPOPID defaults; baselines.md)
+    algo: ppo_pid
+    label: PPO-PID
+    sb3:
+      n_steps: 2048              # OmniSafe README's steps per epoch for 1M-step runs
+      batch_size: 64
+      n_epochs: 40               # OmniSafe update_iters
+      learning_rate: 3.0e-4
+      gamma: 0.99
+      gae_lambda: 0.95
+      clip_range: 0.2
+      target_kl: 0.02            # early stop
+      max_grad_norm: 40.0
+      ent_coef: 0.0
+      cost_limit: 25.0
+      pid_kwargs: {kp: 0.1, ki: 0.01, kd: 0.01, lambda_init: 0.001, d_delay: 10, p_ema: 0.95, d_ema: 0.95}
+    policy: {net_arch: [64, 64], optimizer: adam, activation: tanh}
 
 presets:
   code:
