@@ -1,5 +1,6 @@
 """Chapter-6 baselines (thesis Sec. 6.5.2), each a real implementation of its paper."""
 
 from chapters.ch6_regulator.baselines.ppo_pid import PPOPID
+from chapters.ch6_regulator.baselines.respo import RESPO
 
-__all__ = ["PPOPID"]
+__all__ = ["PPOPID", "RESPO"]

@@ -118,6 +118,24 @@ methods:
       cost_limit: 25.0
       pid_kwargs: {kp: 0.1, ki: 0.01, kd: 0.01, lambda_init: 0.001, d_delay: 10, p_ema: 0.95, d_ema: 0.95}
     policy: {net_arch: [64, 64], optimizer: adam, activation: tanh}
+  respo:                         # RESPO (Ganai et al. 2023; the authors' defaults, baselines.md)
+    algo: respo
+    label: RESPO
+    sb3:
+      n_steps: 30000             # authors: 30000 steps per epoch
+      batch_size: 30000          # full-batch updates, 80 iterations (spinning-up style)
+      n_epochs: 80
+      learning_rate: 3.0e-4      # authors: pi 3e-4 (V 1e-3, V_p 1e-4; one SB3 optimiser here)
+      gamma: 0.99
+      gae_lambda: 0.97
+      clip_range: 0.2
+      target_kl: 0.01
+      ent_coef: 0.0
+      reach_gamma: 0.99
+      lambda_lr: 5.0e-5
+      theta_init: 0.25
+      cost_limit: 0.0
+    policy: {net_arch: [256, 256], optimizer: adam, activation: tanh}
 
 presets:
   code:

@@ -1,0 +1,114 @@
+"""RESPO (Ganai et al., NeurIPS 2023): reachability-estimation-based safe policy optimisation.
+
+Heads V, V_c and a sigmoid reachability head V_p. V_p regresses the backward max recursion
+P_t = max(1[c_t > 0], gamma_p * P_{t+1}); with p_s = 1 - V_p(s) (the estimated chance of staying safe)
+and lambda = softplus(theta), the policy minimises
+    -[mean(min(rho A, clip(rho) A) p_s) - mean(rho A_c (lambda p_s + 1 - p_s))] / (1 + lambda),
+and theta ascends (EpCost - d) * mean(p_s) with cost limit d = 0. Defaults: the authors' code
+(baselines.md); one SB3 optimiser serves all heads (the authors use separate learning rates).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch as th
+import torch.nn.functional as F
+
+from chapters.ch6_regulator.baselines.cost_ppo import CostPPO, CostRolloutSamples
+
+
+def reachability_targets(
+    costs: np.ndarray,
+    episode_starts: np.ndarray,
+    last_bootstrap: np.ndarray,
+    last_dones: np.ndarray,
+    gamma: float = 0.99,
+) -> np.ndarray:
+    """Backward max recursion P_t = max(1[c_t > 0], gamma * P_{t+1}) over (n_steps, n_envs) arrays.
+
+    P_{t+1} is 0 across an episode boundary; after the rollout it is `last_bootstrap` (RESPO:
+    1[V_c(s_last) > 0]) unless the last step ended its episode.
+    """
+    n = costs.shape[0]
+    out = np.zeros_like(costs, dtype=np.float32)
+    nxt = last_bootstrap.astype(np.float32) * (1.0 - last_dones.astype(np.float32))
+    for t in reversed(range(n)):
+        if t < n - 1:
+            nxt = out[t + 1] * (1.0 - episode_starts[t + 1])
+        out[t] = np.maximum((costs[t] > 0).astype(np.float32), gamma * nxt)
+    return out
+
+
+class RESPO(CostPPO):
+    """RESPO. reach_gamma: discount of the reachability recursion (0.99); lambda_lr, theta_init: the
+    multiplier's Adam step and start (5e-5, 0.25); cost_limit: d (0 in RESPO)."""
+
+    LOSS_KEYS = ("policy_loss", "value_loss", "cost_value_loss", "reach_loss")
+
+    def __init__(
+        self,
+        policy: Any,
+        env: Any,
+        reach_gamma: float = 0.99,
+        lambda_lr: float = 5e-5,
+        theta_init: float = 0.25,
+        cost_limit: float = 0.0,
+        **kwargs: Any,
+    ) -> None:
+        self.reach_gamma, self.cost_limit = reach_gamma, cost_limit
+        self.theta = th.nn.Parameter(th.tensor(float(theta_init)))
+        self.theta_optimizer = th.optim.Adam([self.theta], lr=lambda_lr)
+        kwargs["policy_kwargs"] = {**(kwargs.get("policy_kwargs") or {}), "reachability": True}
+        super().__init__(policy, env, **kwargs)
+
+    @property
+    def lam(self) -> float:
+        return float(F.softplus(self.theta.detach()))
+
+    def _before_update(self) -> None:
+        """Reachability targets for V_p, then one Adam step of theta on -theta (EpCost - d) mean(p_s)."""
+        buf = self.rollout_buffer
+        with th.no_grad():
+            last_vc = (
+                self.policy.predict_cost_values(self.policy.obs_to_tensor(self._last_obs)[0]).cpu().numpy()
+            )
+            flat = th.as_tensor(buf.observations.reshape(-1, *buf.obs_shape), device=self.device)
+            p_safe = 1.0 - self.policy.predict_reachability(flat)
+        buf.reach_targets = reachability_targets(
+            buf.costs,
+            buf.episode_starts,
+            (last_vc > 0).astype(np.float32),
+            self._last_episode_starts,
+            self.reach_gamma,
+        )
+        if self.episode_costs:
+            violation = float(np.mean(self.episode_costs)) - self.cost_limit
+            loss = -self.theta * violation * p_safe.mean()
+            self.theta_optimizer.zero_grad()
+            loss.backward()
+            self.theta_optimizer.step()
+
+    def _policy_loss(
+        self, batch: CostRolloutSamples, ratio: th.Tensor, adv: th.Tensor, clip_range: float
+    ) -> th.Tensor:
+        lam = self.lam
+        with th.no_grad():
+            p_safe = 1.0 - self.policy.predict_reachability(batch.observations)
+        surrogate = th.min(ratio * adv, th.clamp(ratio, 1 - clip_range, 1 + clip_range) * adv)
+        cost_term = ratio * batch.cost_advantages * (lam * p_safe + 1.0 - p_safe)
+        return -((surrogate * p_safe).mean() - cost_term.mean()) / (1.0 + lam)
+
+    def _extra_loss(self, batch: CostRolloutSamples) -> th.Tensor:
+        loss = F.mse_loss(self.policy.predict_reachability(batch.observations), batch.reach_targets)
+        self._stats.setdefault("reach_loss", []).append(loss.item())
+        return self.vf_coef * loss
+
+    def _multiplier_value(self) -> float:
+        return self.lam
+
+    def log_quantities(self) -> dict[str, float]:
+        out = super().log_quantities()
+        out["reach_target_mean"] = float(np.mean(self.rollout_buffer.reach_targets))
+        return out
