@@ -47,7 +47,7 @@ def test_ppo_pid_raises_lambda_while_episodes_cost_and_records_costs() -> None:
     start = model.pid.value
     model.learn(400)
     stats = model.log_quantities()
-    assert model.episode_costs and np.mean(model.episode_costs) > 0  # a random start speeds past 0.5
+    assert model.episode_costs and model.episode_costs.mean > 0  # a random start speeds past 0.5
     assert model.pid.value > start and stats["lagrange_multiplier"] == model.pid.value
     assert np.isfinite([stats["policy_loss"], stats["value_loss"], stats["cost_value_loss"]]).all()
     costs = model.rollout_buffer.costs

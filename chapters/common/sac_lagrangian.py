@@ -8,7 +8,6 @@ c + gamma_c (1 - done) Q_c,target(s', pi_det(s')); lambda from the mean cost of 
 
 from __future__ import annotations
 
-from collections import deque
 from typing import Any, ClassVar
 
 import numpy as np
@@ -21,6 +20,7 @@ from stable_baselines3.sac.policies import SACPolicy
 
 from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSamples
 from chapters.common.cost_critic import CostCriticPolicyMixin
+from chapters.common.episode_costs import EpisodeCostTracker
 from chapters.common.lagrangian import GradientLagrangian, PIDLagrangian
 
 MULTIPLIERS = ("lag", "pid")
@@ -72,8 +72,7 @@ class SACLagrangian(SAC):
             policy_delay,
             max_grad_norm,
         )
-        self.episode_costs: deque[float] = deque(maxlen=cost_window)
-        self._running_cost: np.ndarray | None = None
+        self.episode_costs = EpisodeCostTracker(cost_window)
         self._stats: dict[str, list[float]] = {}
         kwargs.setdefault("replay_buffer_class", CostReplayBuffer)
         super().__init__(policy, env, **kwargs)
@@ -89,15 +88,9 @@ class SACLagrangian(SAC):
         infos: list[dict[str, Any]],
     ) -> None:
         """Track training-episode costs and step the multiplier (every env step), then store."""
-        costs = np.array([float(info.get("cost", 0.0)) for info in infos])
-        if self._running_cost is None:
-            self._running_cost = np.zeros(len(infos))
-        self._running_cost += costs
-        for i in np.flatnonzero(dones):
-            self.episode_costs.append(float(self._running_cost[i]))
-            self._running_cost[i] = 0.0
+        self.episode_costs.update(infos, dones)
         if self.episode_costs and self.num_timesteps >= self.multiplier_start:
-            self.lagrangian.update(float(np.mean(self.episode_costs)))
+            self.lagrangian.update(self.episode_costs.mean)
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
 
     # -- learning -------------------------------------------------------------------------------
@@ -174,7 +167,7 @@ class SACLagrangian(SAC):
         """Columns for the training CSV: lambda, the window's mean episode cost, and mean losses."""
         out = {
             "lagrange_multiplier": self.lagrangian.value,
-            "window_episode_cost": float(np.mean(self.episode_costs)) if self.episode_costs else float("nan"),
+            "window_episode_cost": self.episode_costs.mean,
         }
         for key in ("critic_loss", "cost_critic_loss", "actor_loss"):
             values = self._stats.get(key)
@@ -183,7 +176,7 @@ class SACLagrangian(SAC):
         return out
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_stats", "_running_cost"]
+        return [*super()._excluded_save_params(), "_stats"]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         state_dicts, variables = super()._get_torch_save_params()

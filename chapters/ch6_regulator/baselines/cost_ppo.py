@@ -7,7 +7,6 @@ Subclasses implement `_before_update()` (the multiplier step, once per rollout) 
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Generator
 from typing import Any, ClassVar, NamedTuple
 
@@ -20,6 +19,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
+from chapters.common.episode_costs import EpisodeCostTracker
 from chapters.common.gae import gae
 
 
@@ -108,8 +108,7 @@ class CostPPO(PPO):
         **kwargs: Any,
     ) -> None:
         self._cost_gamma, self._cost_gae_lambda = cost_gamma, cost_gae_lambda
-        self.episode_costs: deque[float] = deque(maxlen=cost_window)
-        self._running_cost: np.ndarray | None = None
+        self.episode_costs = EpisodeCostTracker(cost_window)
         self._stats: dict[str, list[float]] = {}
         kwargs.setdefault("rollout_buffer_class", CostRolloutBuffer)
         super().__init__(policy, env, **kwargs)
@@ -124,14 +123,8 @@ class CostPPO(PPO):
         buf = self.rollout_buffer
         if dones is None or not isinstance(buf, CostRolloutBuffer):
             return
-        costs = np.array([float(info.get("cost", 0.0)) for info in infos], dtype=np.float32)
-        if self._running_cost is None:
-            self._running_cost = np.zeros(len(infos))
-        self._running_cost += costs
-        buf.costs[buf.pos] = costs
+        buf.costs[buf.pos] = self.episode_costs.update(infos, dones)
         for i in np.flatnonzero(dones):
-            self.episode_costs.append(float(self._running_cost[i]))
-            self._running_cost[i] = 0.0
             term = infos[i].get("terminal_observation")
             if term is not None and infos[i].get("TimeLimit.truncated", False):
                 # bootstrap the cut-off episode's cost, as SB3 does for the reward
@@ -220,7 +213,7 @@ class CostPPO(PPO):
         """Columns for the training CSV: the multiplier, the window's mean episode cost, mean losses."""
         out = {
             "lagrange_multiplier": self._multiplier_value(),
-            "window_episode_cost": float(np.mean(self.episode_costs)) if self.episode_costs else float("nan"),
+            "window_episode_cost": self.episode_costs.mean,
         }
         for key in self.LOSS_KEYS:
             values = self._stats.get(key)
@@ -229,4 +222,4 @@ class CostPPO(PPO):
         return out
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_stats", "_running_cost"]
+        return [*super()._excluded_save_params(), "_stats"]

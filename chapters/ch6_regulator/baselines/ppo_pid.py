@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 import torch as th
 
 from chapters.ch6_regulator.baselines.cost_ppo import CostPPO, CostRolloutSamples
@@ -39,7 +38,7 @@ class PPOPID(CostPPO):
 
     def _before_update(self) -> None:
         if self.episode_costs:
-            self.pid.update(float(np.mean(self.episode_costs)))
+            self.pid.update(self.episode_costs.mean)
 
     def _policy_loss(
         self, batch: CostRolloutSamples, ratio: th.Tensor, adv: th.Tensor, clip_range: float

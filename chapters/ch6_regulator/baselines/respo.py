@@ -84,7 +84,7 @@ class RESPO(CostPPO):
             self.reach_gamma,
         )
         if self.episode_costs:
-            violation = float(np.mean(self.episode_costs)) - self.cost_limit
+            violation = self.episode_costs.mean - self.cost_limit
             loss = -self.theta * violation * p_safe.mean()
             self.theta_optimizer.zero_grad()
             loss.backward()
