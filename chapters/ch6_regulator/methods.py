@@ -12,7 +12,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from chapters.ch6_regulator.baselines import PPOPID, RESPO
+from chapters.ch6_regulator.baselines import PPOPID, RESPO, PPOSimmer
 from chapters.ch6_regulator.config import MethodConfig
 from chapters.ch6_regulator.sac_reg import SACReg
 from chapters.ch6_regulator.td3_reg import TD3Reg
@@ -28,6 +28,7 @@ ALGOS: dict[str, type[BaseAlgorithm]] = {
     "sac_lag": SACLagrangian,  # multiplier chosen in the method's sb3 kwargs: 'lag' or 'pid'
     "ppo_pid": PPOPID,
     "respo": RESPO,
+    "ppo_simmer": PPOSimmer,
 }
 ACTIVATIONS: dict[str, type[th.nn.Module]] = {"relu": th.nn.ReLU, "tanh": th.nn.Tanh}
 OPTIMIZERS: dict[str, type[th.optim.Optimizer]] = {"adam": th.optim.Adam, "adamw": th.optim.AdamW}
@@ -56,3 +57,9 @@ def build_model(
         kwargs["n_steps"] = min(int(kwargs["n_steps"]), budget.total_timesteps)
         kwargs["batch_size"] = min(int(kwargs.get("batch_size", 64)), kwargs["n_steps"])
     return cls("MlpPolicy", env, seed=seed, device=device, verbose=0, **kwargs)
+
+
+def prepare_env(cfg: MethodConfig, env: gym.Env) -> gym.Env:
+    """Apply the method's own env wrapper (e.g. Simmer's Saute state) to a training or evaluation env."""
+    wrap = getattr(ALGOS[cfg.algo], "wrap_env", None)
+    return wrap(env, **cfg.sb3) if wrap is not None else env

@@ -10,7 +10,7 @@ import argparse
 from pathlib import Path
 
 from chapters.ch6_regulator.config import DEFAULT_CONFIG, load_config, parse_overrides, resolve_method
-from chapters.ch6_regulator.methods import ALGOS, build_model
+from chapters.ch6_regulator.methods import ALGOS, build_model, prepare_env
 from chapters.ch6_regulator.tasks import make_task_env
 from chapters.common.budget import load_budget
 from chapters.common.device import limit_cpu_threads, resolve_device
@@ -42,8 +42,8 @@ def main(argv: list[str] | None = None) -> None:
     limit_cpu_threads(args.threads)
     set_global_seed(args.seed)
     device = str(resolve_device(args.device))
-    env = make_task_env(args.task, args.env_version, budget.max_episode_steps)
-    eval_env = make_task_env(args.task, args.env_version, budget.max_episode_steps)
+    env = prepare_env(method, make_task_env(args.task, args.env_version, budget.max_episode_steps))
+    eval_env = prepare_env(method, make_task_env(args.task, args.env_version, budget.max_episode_steps))
     config = {
         "chapter": "ch6",
         "method": args.method,

@@ -19,7 +19,7 @@ def evaluate_with_cost(
         while not done:
             action, _ = model.predict(obs, deterministic=deterministic)
             obs, reward, terminated, truncated, info = env.step(action)
-            ret += float(reward)
+            ret += float(info.get("task_reward", reward))  # the task's reward, not a shaped one
             cost += float(info.get("cost", 0.0))
             n += 1
             done = terminated or truncated

@@ -100,6 +100,10 @@ class SafetyLogger(BaseCallback):
     def _on_step(self) -> bool:
         infos, rewards, dones = self.locals["infos"], self.locals["rewards"], self.locals["dones"]
         costs = np.array([float(info.get("cost", 0.0)) for info in infos])
+        # reward-shaping wrappers (e.g. Saute) keep the task's own reward in info["task_reward"]
+        rewards = np.array(
+            [float(info.get("task_reward", r)) for info, r in zip(infos, rewards, strict=True)]
+        )
         assert self._ep_ret is not None and self._ep_cost is not None and self._ep_len is not None
         self._ep_ret += rewards
         self._ep_cost += costs

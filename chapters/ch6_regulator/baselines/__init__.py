@@ -2,5 +2,6 @@
 
 from chapters.ch6_regulator.baselines.ppo_pid import PPOPID
 from chapters.ch6_regulator.baselines.respo import RESPO
+from chapters.ch6_regulator.baselines.simmer import PPOSimmer
 
-__all__ = ["PPOPID", "RESPO"]
+__all__ = ["PPOPID", "RESPO", "PPOSimmer"]

@@ -136,6 +136,30 @@ methods:
       theta_init: 0.25
       cost_limit: 0.0
     policy: {net_arch: [256, 256], optimizer: adam, activation: tanh}
+  simmer:                        # SIMMER: PPO on the Saute state with a PI-moved budget (OmniSafe yaml)
+    algo: ppo_simmer
+    label: SIMMER
+    sb3:
+      n_steps: 2048              # PPO settings as PPO-PID's (OmniSafe: those of CPPOPID)
+      batch_size: 64
+      n_epochs: 40
+      learning_rate: 3.0e-4
+      gamma: 0.99
+      gae_lambda: 0.95
+      clip_range: 0.2
+      target_kl: 0.02
+      max_grad_norm: 40.0
+      ent_coef: 0.0
+      safety_budget: 25.0
+      upper_budget: 25.0
+      saute_gamma: 0.999
+      unsafe_reward: -1.0
+      max_ep_len: 1000           # OmniSafe's adapters hard-code 1000
+      kp: 5.0e-4                 # the yaml the code runs (the README's 1.0, 0.001, 0.01 differ)
+      ki: 1.0e-5
+      kd: 0.0
+      polyak: 0.995
+    policy: {net_arch: [64, 64], optimizer: adam, activation: tanh}
 
 presets:
   code:
