@@ -89,13 +89,12 @@ def test_overrides_parse_yaml_values() -> None:
 def test_every_configured_method_builds_on_a_smoke_budget(tiny_budget) -> None:
     import gymnasium as gym
 
-    from chapters.ch6_regulator.methods import build_model
+    from chapters.ch6_regulator.methods import build_model, prepare_env
 
     cfg = load_config()
     for method in cfg.methods:
-        model = build_model(
-            resolve_method(cfg, method, algos=ALGOS), gym.make("SpeedLimit1D-v0"), 0, tiny_budget
-        )
+        resolved = resolve_method(cfg, method, algos=ALGOS)
+        model = build_model(resolved, prepare_env(resolved, gym.make("SpeedLimit1D-v0")), 0, tiny_budget)
         if hasattr(model, "n_steps"):
             assert model.n_steps <= tiny_budget.total_timesteps
         else:
