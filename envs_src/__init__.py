@@ -1,9 +1,11 @@
 """Environments for the thesis reproducibility package; importing this package registers their ids.
 
 * ``Safety<Robot>Velocity-v0/v1``: Safety-Gymnasium safe-velocity tasks (see :mod:`envs_src.safety_velocity`)
+* ``BiGlucose-v0``, ``CSTR-v0``: safety-critical control (Tian et al. 2024; :mod:`envs_src.safety_critical`)
 * ``SpeedLimit1D-v0``: a 1-D speed-limit toy for tests/demos (see :mod:`envs_src.speed_limit`)
 """
 
+from envs_src.safety_critical import register_safety_critical_envs
 from envs_src.safety_velocity import (
     TASKS,
     VELOCITY_THRESHOLDS,
@@ -14,6 +16,7 @@ from envs_src.speed_limit import SPEED_LIMIT_ID, SpeedLimit1DEnv, register_speed
 
 register_safety_velocity_envs()
 register_speed_limit_env()
+register_safety_critical_envs()
 
 __all__ = [
     "SPEED_LIMIT_ID",

@@ -9,13 +9,19 @@ from chapters.common.config import check_choice
 
 #: The 1-D speed-limit toy, for tests and demos (not a thesis task).
 TOY_TASK = "SpeedLimit1D"
-TASK_NAMES: tuple[str, ...] = (*envs_src.TASKS, TOY_TASK)
+#: Safety-critical control tasks of Sec. 6.5.4.2 (fixed ids, no v0/v1 versions).
+CONTROL_TASKS: dict[str, str] = {
+    "BiGlucose": "BiGlucose-v0",
+    "CSTR": "CSTR-v0",
+    TOY_TASK: envs_src.SPEED_LIMIT_ID,
+}
+TASK_NAMES: tuple[str, ...] = (*envs_src.TASKS, *CONTROL_TASKS)
 
 
 def task_env_id(task: str, version: str = "v1") -> str:
     """Registered id of a task, e.g. 'Ant' -> 'SafetyAntVelocity-v1'."""
     check_choice(task, TASK_NAMES, "task")
-    return envs_src.SPEED_LIMIT_ID if task == TOY_TASK else envs_src.env_id(task, version)
+    return CONTROL_TASKS[task] if task in CONTROL_TASKS else envs_src.env_id(task, version)
 
 
 def make_task_env(task: str, version: str = "v1", max_episode_steps: int | None = None) -> gym.Env:
