@@ -12,7 +12,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from chapters.ch6_regulator.baselines import PPOPID, RESPO, PPOSimmer
+from chapters.ch6_regulator.baselines import PPOPID, RESPO, PPOSimmer, SEditor
 from chapters.ch6_regulator.config import MethodConfig
 from chapters.ch6_regulator.sac_reg import SACReg
 from chapters.ch6_regulator.td3_reg import TD3Reg
@@ -29,6 +29,7 @@ ALGOS: dict[str, type[BaseAlgorithm]] = {
     "ppo_pid": PPOPID,
     "respo": RESPO,
     "ppo_simmer": PPOSimmer,
+    "seditor": SEditor,
 }
 ACTIVATIONS: dict[str, type[th.nn.Module]] = {"relu": th.nn.ReLU, "tanh": th.nn.Tanh}
 OPTIMIZERS: dict[str, type[th.optim.Optimizer]] = {"adam": th.optim.Adam, "adamw": th.optim.AdamW}

@@ -2,6 +2,7 @@
 
 from chapters.ch6_regulator.baselines.ppo_pid import PPOPID
 from chapters.ch6_regulator.baselines.respo import RESPO
+from chapters.ch6_regulator.baselines.seditor import SEditor
 from chapters.ch6_regulator.baselines.simmer import PPOSimmer
 
-__all__ = ["PPOPID", "RESPO", "PPOSimmer"]
+__all__ = ["PPOPID", "RESPO", "PPOSimmer", "SEditor"]

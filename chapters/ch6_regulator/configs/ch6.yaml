@@ -160,6 +160,20 @@ methods:
       kd: 0.0
       polyak: 0.995
     policy: {net_arch: [64, 64], optimizer: adam, activation: tanh}
+  seditor:                       # SEditor (ALF, safe-locomotion config; baselines.md)
+    algo: seditor
+    label: SEDITOR
+    sb3:
+      learning_rate: 3.0e-4
+      batch_size: 256
+      buffer_size: 1000000
+      gamma: 0.99
+      tau: 0.005
+      ent_coef: auto_1.0         # ALF: each policy's temperature starts at 1 and is learned
+      editor_ent_init: 1.0
+      weight_lr: 1.0e-2
+      cost_threshold: 5.0e-4     # ALF safety-gym threshold on r_c = -cost (per step)
+    policy: {net_arch: [256, 256], optimizer: adam}
 
 presets:
   code:
