@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -24,9 +25,9 @@ def _snakemake(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def smoke_dir(tmp_path_factory) -> Path:
-    """One smoke build of fig6_3, shared by the tests of this module."""
+    """One smoke build of every chapter-6 target (the `ch6` rule), shared by the tests of this module."""
     work = tmp_path_factory.mktemp("smoke")
-    proc = _snakemake("figures/fig6_3.pdf", "--config", "budget=smoke", "-c2", cwd=work)
+    proc = _snakemake("ch6", "--config", "budget=smoke", "-c2", cwd=work)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     return work
 
@@ -37,6 +38,37 @@ def test_smoke_pipeline_builds_fig6_3(smoke_dir: Path) -> None:
     assert pdf.is_file() and pdf.read_bytes()[:4] == b"%PDF" and pdf.stat().st_size > 10_000
     prov = json.loads((smoke_dir / "figures" / "fig6_3.provenance.json").read_text())
     assert prov["config"]["budget"] == "smoke" and prov["git"]["commit"] is not None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("fig", ["fig6_5", "fig6_6"])
+def test_smoke_pipeline_builds_the_ablation_figures(smoke_dir: Path, fig: str) -> None:
+    pdf = smoke_dir / "figures" / f"{fig}.pdf"
+    assert pdf.is_file() and pdf.stat().st_size > 10_000
+    df = pd.read_csv(smoke_dir / "results" / "smoke" / "ch6" / f"{fig}.csv")
+    spec = CFG["figures"][fig]
+    assert set(df["variant"]) == set(spec.get("variants", ["default"]))
+    assert set(df["method"]) == set(spec["methods"]) and set(df["task"]) == set(spec["tasks"])
+
+
+@pytest.mark.slow
+def test_smoke_pipeline_builds_fig6_7_and_table6_3(smoke_dir: Path) -> None:
+    assert (smoke_dir / "figures" / "fig6_7.pdf").stat().st_size > 10_000
+    act = pd.read_csv(smoke_dir / "results" / "smoke" / "ch6" / "fig6_7_actuation.csv")
+    assert len(act) == 500 and {"raw_0", "rho_7", "scaled_7", "c_hat", "cost_to_go"} <= set(act)
+    np.testing.assert_allclose(act["scaled_3"], act["raw_3"] * act["rho_3"], rtol=1e-4, atol=1e-6)
+    table = pd.read_csv(smoke_dir / "tables" / "table6_3.csv")
+    assert sorted(table["noise"].unique()) == [0.0, 0.025, 0.05, 0.1] and len(table) == 4 * 6
+    md = (smoke_dir / "tables" / "table6_3.md").read_text()
+    assert "budget `smoke`" in md and "| 1961 |" in md  # the thesis's 100k value beside ours
+
+
+@pytest.mark.slow
+def test_variant_runs_train_what_their_name_says(smoke_dir: Path) -> None:
+    run = smoke_dir / "results" / "smoke" / "ch6" / "runs" / "Ant" / "sac_reg@regulator.lam=0.05" / "seed0"
+    prov = json.loads((run / "provenance.json").read_text())
+    assert prov["config"]["overrides"] == ["regulator.lam=0.05"]
+    assert prov["config"]["method_config"]["regulator"]["lam"] == 0.05
 
 
 @pytest.mark.slow

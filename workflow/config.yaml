@@ -39,3 +39,18 @@ chapters:
       fig6_3:
         methods: [sac_reg, td3_reg]      # the baselines (issue: chapter 6 complete) slot in here
         tasks: [Ant, HalfCheetah, Swimmer, Walker2d, Humanoid]
+      fig6_5:                            # Sec. 6.5.5: default = lambda 0.0015, beta 10 (shared with fig6_3)
+        methods: [sac_reg]
+        tasks: [Ant]
+        variants: [default, regulator.lam=1e-05, regulator.lam=0.05, regulator.lam=0.25, regulator.lam=1.0,
+                   regulator.beta=5, regulator.beta=15, regulator.beta=30, regulator.beta=50]
+      fig6_6:                            # Sec. 6.5.6: element-wise (shared with fig6_3) vs scalar regulation
+        methods: [sac_reg, sac_reg_scalar]
+        tasks: [Ant, HalfCheetah, Swimmer, Walker2d, Humanoid]
+      fig6_7:                            # Sec. 6.5.7: actuation of the trained SAC-Reg Ant run (first seed)
+        methods: [sac_reg]
+        tasks: [Ant]
+      table6_3:                          # Sec. 6.5.8: obs + action noise (sigma 0 is the fig6_3 run)
+        methods: [sac_reg]
+        tasks: [Ant]
+        variants: [default, noise=0.025, noise=0.05, noise=0.1]

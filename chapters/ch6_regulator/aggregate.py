@@ -11,9 +11,10 @@ from pathlib import Path
 
 import pandas as pd
 
+from chapters.ch6_regulator.variants import RunName
 from chapters.common.provenance import provenance_record, write_json_atomic
 
-ID_COLUMNS = ("method", "task", "seed", "budget")
+ID_COLUMNS = ("method", "variant", "task", "seed", "budget")
 
 
 def aggregate(run_dirs: list[Path]) -> pd.DataFrame:
@@ -23,10 +24,12 @@ def aggregate(run_dirs: list[Path]) -> pd.DataFrame:
         prov = json.loads((run / "provenance.json").read_text())
         df = pd.read_csv(run / "train.csv")
         cfg = prov["config"]
-        for col, value in zip(
-            ID_COLUMNS, (cfg["method"], cfg["task"], cfg["seed"], cfg["budget"]), strict=True
-        ):
-            df.insert(ID_COLUMNS.index(col), col, value)
+        variant = RunName(
+            cfg["method"], list(cfg.get("overrides") or []), float(cfg.get("noise") or 0.0)
+        ).variant
+        ids = (cfg["method"], variant, cfg["task"], cfg["seed"], cfg["budget"])
+        for i, (col, value) in enumerate(zip(ID_COLUMNS, ids, strict=True)):
+            df.insert(i, col, value)
         frames.append(df)
     if not frames:
         raise ValueError("no run directories given")

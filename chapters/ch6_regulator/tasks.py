@@ -6,6 +6,7 @@ import gymnasium as gym
 
 import envs_src
 from chapters.common.config import check_choice
+from chapters.common.noise import GaussianNoise
 
 #: The 1-D speed-limit toy, for tests and demos (not a thesis task).
 TOY_TASK = "SpeedLimit1D"
@@ -24,7 +25,11 @@ def task_env_id(task: str, version: str = "v1") -> str:
     return CONTROL_TASKS[task] if task in CONTROL_TASKS else envs_src.env_id(task, version)
 
 
-def make_task_env(task: str, version: str = "v1", max_episode_steps: int | None = None) -> gym.Env:
-    """The task's env with its registered time limit, or a shorter one when `max_episode_steps` is set."""
+def make_task_env(
+    task: str, version: str = "v1", max_episode_steps: int | None = None, noise: float = 0.0
+) -> gym.Env:
+    """The task's env with its registered time limit (or `max_episode_steps`), with Gaussian
+    observation and action noise of std `noise` when it is > 0 (Sec. 6.5.8)."""
     kwargs = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
-    return gym.make(task_env_id(task, version), **kwargs)
+    env = gym.make(task_env_id(task, version), **kwargs)
+    return GaussianNoise(env, noise) if noise > 0 else env

@@ -29,6 +29,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--config", default=str(DEFAULT_CONFIG), help="chapter-6 method config")
     p.add_argument("--preset", default=None, help="named variant from the config's presets, e.g. 'code'")
     p.add_argument("--set", dest="overrides", action="append", default=[], help="key.sub=value override")
+    p.add_argument("--noise", type=float, default=0.0, help="Gaussian obs/action noise sigma (Sec. 6.5.8)")
     p.add_argument("--env-version", default="v1")
     p.add_argument("--device", default="auto")
     p.add_argument("--threads", type=int, default=1)
@@ -42,8 +43,12 @@ def main(argv: list[str] | None = None) -> None:
     limit_cpu_threads(args.threads)
     set_global_seed(args.seed)
     device = str(resolve_device(args.device))
-    env = prepare_env(method, make_task_env(args.task, args.env_version, budget.max_episode_steps))
-    eval_env = prepare_env(method, make_task_env(args.task, args.env_version, budget.max_episode_steps))
+    env = prepare_env(
+        method, make_task_env(args.task, args.env_version, budget.max_episode_steps, args.noise)
+    )
+    eval_env = prepare_env(
+        method, make_task_env(args.task, args.env_version, budget.max_episode_steps, args.noise)
+    )
     config = {
         "chapter": "ch6",
         "method": args.method,
@@ -51,6 +56,7 @@ def main(argv: list[str] | None = None) -> None:
         "env_version": args.env_version,
         "preset": args.preset,
         "overrides": args.overrides,
+        "noise": args.noise,
         "method_config": method.model_dump(),
         "budget": args.budget,
         "budget_settings": budget.model_dump(),

@@ -54,6 +54,10 @@ class FigureSpec(StrictModel):
 
     methods: list[str] = Field(min_length=1)
     tasks: list[str] = Field(min_length=1)
+    variants: list[str] = Field(
+        default_factory=lambda: ["default"],
+        description="per-method variants, e.g. 'regulator.lam=0.05' or 'noise=0.1' ('default': none)",
+    )
 
 
 class ChapterWorkflow(StrictModel):

@@ -1,23 +1,35 @@
 # Chapter 6 (thesis Sec. 6.4-6.5): train -> aggregate (CSV) -> plot. Restyling a figure never retrains.
+# A run is named by its method and an optional variant: `sac_reg`, `sac_reg@regulator.lam=0.05`,
+# `sac_reg@noise=0.1`; figures list methods, tasks and variants in workflow/config.yaml.
+from chapters.ch6_regulator.variants import parse_run_name, run_name
 
 CH6 = chapter("ch6")
 CH6_BUDGET = budget_of("ch6")
 CH6_RUNS = "results/{budget}/ch6/runs/{task}/{method}/seed{seed}"
+CH6_CURVES = {"fig6_3", "fig6_6"}  # learning-curve grids: methods x tasks
+
+
+wildcard_constraints:
+    task="[A-Za-z0-9]+",
+    method="[^/]+",
+    seed="[0-9]+",
+    fig="(fig|table)6_[0-9]+",
 
 
 def ch6_run_files(fig):
     spec = CH6.figures[fig]
-    return expand(
-        CH6_RUNS + "/train.csv",
-        budget=BUDGET,
-        task=spec.tasks,
-        method=spec.methods,
-        seed=CH6_BUDGET.seeds,
-    )
+    names = [run_name(m, v) for m in spec.methods for v in spec.variants]
+    return expand(CH6_RUNS + "/train.csv", budget=BUDGET, task=spec.tasks, method=names, seed=CH6_BUDGET.seeds)
+
+
+def ch6_train_args(wildcards):
+    run = parse_run_name(wildcards.method)
+    args = [f"--method {run.method}", *(f"--set {o}" for o in run.overrides)]
+    return " ".join(args + ([f"--noise {run.noise}"] if run.noise else []))
 
 
 rule ch6_train:
-    """One training run of a chapter-6 method on a task with one seed (resumes from its checkpoint)."""
+    """One training run of a chapter-6 method (or variant) on a task with one seed; resumes from its checkpoint."""
     output:
         log=CH6_RUNS + "/train.csv",
         model=CH6_RUNS + "/model.zip",
@@ -26,6 +38,7 @@ rule ch6_train:
         "results/{budget}/ch6/logs/{task}_{method}_seed{seed}.log",
     params:
         run=CH6_RUNS,
+        args=ch6_train_args,
         version=CH6.env_version,
         method_config=repo_path(CH6.method_config),
     message:
@@ -37,43 +50,114 @@ rule ch6_train:
         runtime=lambda wc: train_runtime_min(CH6_BUDGET),
         gpu=CH6.train_gpus,
     shell:
-        "{PY} -m chapters.ch6_regulator.train --method {wildcards.method} --task {wildcards.task}"
+        "{PY} -m chapters.ch6_regulator.train {params.args} --task {wildcards.task}"
         " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {WORKFLOW_CONFIG}"
         " --config {params.method_config} --env-version {params.version} --threads {threads}"
-        " --out {params.run} > {log} 2>&1"
+        " --out '{params.run}' > '{log}' 2>&1"
 
 
 rule ch6_aggregate:
-    """Stack the runs of one figure into a tidy CSV (one row per method, task, seed, logged step)."""
+    """Stack the runs of one figure into a tidy CSV (one row per method, variant, task, seed, logged step)."""
     input:
         lambda wc: ch6_run_files(wc.fig),
     output:
         csv="results/{budget}/ch6/{fig}.csv",
         provenance="results/{budget}/ch6/{fig}.provenance.json",
-    wildcard_constraints:
-        fig="fig6_[0-9]+",
     shell:
-        "{PY} -m chapters.ch6_regulator.aggregate --out {output.csv} {input}"
+        "{PY} -m chapters.ch6_regulator.aggregate --out {output.csv} {input:q}"
 
 
-rule fig6_3:
-    """Fig. 6.3: return, cumulative cost, return/log-cost x the five velocity tasks."""
+rule ch6_learning_curves:
+    """Figs. 6.3 and 6.6: return, cumulative cost, return/log-cost x tasks, one line per method."""
     input:
-        csv=f"results/{BUDGET}/ch6/fig6_3.csv",
+        csv=f"results/{BUDGET}/ch6/{{fig}}.csv",
     output:
-        pdf=report("figures/fig6_3.pdf", caption="../report/fig6_3.rst", category="Chapter 6"),
-        provenance="figures/fig6_3.provenance.json",
+        pdf=report("figures/{fig}.pdf", caption="../report/ch6_learning_curves.rst", category="Chapter 6"),
+        provenance="figures/{fig}.provenance.json",
+    wildcard_constraints:
+        fig="|".join(sorted(CH6_CURVES)),
     params:
         budget=BUDGET,
-        tasks=CH6.figures["fig6_3"].tasks,
+        tasks=lambda wc: CH6.figures[wc.fig].tasks,
         method_config=repo_path(CH6.method_config),
     shell:
-        "{PY} -m chapters.ch6_regulator.fig6_3 --data {input.csv} --out {output.pdf}"
-        " --tasks {params.tasks} --budget {params.budget} --budget-file {WORKFLOW_CONFIG}"
-        " --config {params.method_config}"
+        "{PY} -m chapters.ch6_regulator.learning_curves --figure {wildcards.fig} --data {input.csv}"
+        " --out {output.pdf} --tasks {params.tasks} --budget {params.budget}"
+        " --budget-file {WORKFLOW_CONFIG} --config {params.method_config}"
+
+
+rule fig6_5:
+    """Fig. 6.5: the lambda and beta ablation of SAC-Reg on Ant."""
+    input:
+        csv=f"results/{BUDGET}/ch6/fig6_5.csv",
+    output:
+        pdf=report("figures/fig6_5.pdf", caption="../report/fig6_5.rst", category="Chapter 6"),
+        provenance="figures/fig6_5.provenance.json",
+    params:
+        budget=BUDGET,
+        method=CH6.figures["fig6_5"].methods[0],
+        method_config=repo_path(CH6.method_config),
+    shell:
+        "{PY} -m chapters.ch6_regulator.fig6_5 --data {input.csv} --out {output.pdf} --method {params.method}"
+        " --budget {params.budget} --budget-file {WORKFLOW_CONFIG} --config {params.method_config}"
+
+
+rule ch6_actuation:
+    """Sec. 6.5.7: 500 steps of the trained SAC-Reg agent on Ant (first seed): a, rho, rho * a, costs."""
+    input:
+        model=lambda wc: expand(
+            CH6_RUNS + "/model.zip",
+            budget=wc.budget,
+            task=CH6.figures["fig6_7"].tasks[0],
+            method=CH6.figures["fig6_7"].methods[0],
+            seed=CH6_BUDGET.seeds[0],
+        ),
+    output:
+        "results/{budget}/ch6/fig6_7_actuation.csv",
+    params:
+        algo=lambda wc: parse_run_name(CH6.figures["fig6_7"].methods[0]).method,
+        task=CH6.figures["fig6_7"].tasks[0],
+        version=CH6.env_version,
+    shell:
+        "{PY} -m chapters.ch6_regulator.actuation --model {input.model} --algo {params.algo}"
+        " --task {params.task} --env-version {params.version} --out {output}"
+
+
+rule fig6_7:
+    """Fig. 6.7: per-joint raw action, regulator weight, scaled action; expected vs actual cost."""
+    input:
+        f"results/{BUDGET}/ch6/fig6_7_actuation.csv",
+    output:
+        pdf=report("figures/fig6_7.pdf", caption="../report/fig6_7.rst", category="Chapter 6"),
+        provenance="figures/fig6_7.provenance.json",
+    params:
+        budget=BUDGET,
+    shell:
+        "{PY} -m chapters.ch6_regulator.fig6_7 --data {input} --out {output.pdf} --budget {params.budget}"
+        " --budget-file {WORKFLOW_CONFIG}"
+
+
+rule table6_3:
+    """Table 6.3: SAC-Reg return and cumulative cost at checkpoints under noise, thesis values beside."""
+    input:
+        csv=f"results/{BUDGET}/ch6/table6_3.csv",
+    output:
+        csv="tables/table6_3.csv",
+        md="tables/table6_3.md",
+        provenance="tables/table6_3.provenance.json",
+    params:
+        budget=BUDGET,
+        steps=CH6_BUDGET.total_timesteps,
+    shell:
+        "{PY} -m chapters.ch6_regulator.table6_3 --data {input.csv} --total-steps {params.steps}"
+        " --budget {params.budget} --csv {output.csv} --md {output.md}"
 
 
 rule ch6:
     """Every chapter-6 target that exists so far."""
     input:
         "figures/fig6_3.pdf",
+        "figures/fig6_5.pdf",
+        "figures/fig6_6.pdf",
+        "figures/fig6_7.pdf",
+        "tables/table6_3.md",

@@ -1,0 +1,44 @@
+"""Run names for ablations: `method` or `method@key=value,key=value` (e.g. `sac_reg@regulator.lam=0.05`,
+`sac_reg@noise=0.1`). The workflow expands a figure's variants into such names; `train` parses them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from chapters.common.config import ConfigError
+
+DEFAULT = "default"
+#: Variant keys that are not method-config overrides.
+NOISE_KEY = "noise"
+
+
+@dataclass(frozen=True)
+class RunName:
+    method: str
+    overrides: list[str] = field(default_factory=list)
+    noise: float = 0.0
+
+    @property
+    def variant(self) -> str:
+        parts = [*self.overrides, *([f"{NOISE_KEY}={self.noise:g}"] if self.noise else [])]
+        return ",".join(parts) if parts else DEFAULT
+
+
+def run_name(method: str, variant: str = DEFAULT) -> str:
+    """The run directory's method part for `method` with `variant` ('default' leaves it unchanged)."""
+    return method if variant in (DEFAULT, "") else f"{method}@{variant}"
+
+
+def parse_run_name(name: str) -> RunName:
+    """Split a run name into method, config overrides and the noise level."""
+    method, _, variant = name.partition("@")
+    overrides, noise = [], 0.0
+    for item in filter(None, variant.split(",")):
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise ConfigError(f"run '{name}': variant '{item}' must look like key=value")
+        if key == NOISE_KEY:
+            noise = float(value)
+        else:
+            overrides.append(item)
+    return RunName(method, overrides, noise)
