@@ -64,6 +64,19 @@ def test_smoke_pipeline_builds_fig6_7_and_table6_3(smoke_dir: Path) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("table", ["table6_1", "table6_2"])
+def test_smoke_pipeline_builds_the_relative_tables(smoke_dir: Path, table: str) -> None:
+    spec = CFG["figures"][table]
+    df = pd.read_csv(smoke_dir / "tables" / f"{table}.csv")
+    assert len(df) == (len(spec["methods"]) - 1) * len(spec["tasks"])
+    row = df.iloc[0]
+    expected = (row["return_ours"] - row["return_baseline"]) / abs(row["return_baseline"])
+    assert row["relative_return"] == pytest.approx(expected)
+    md = (smoke_dir / "tables" / f"{table}.md").read_text()
+    assert "budget `smoke`" in md and ("27.33" in md if table == "table6_1" else "18.49" in md)
+
+
+@pytest.mark.slow
 def test_variant_runs_train_what_their_name_says(smoke_dir: Path) -> None:
     run = smoke_dir / "results" / "smoke" / "ch6" / "runs" / "Ant" / "sac_reg@regulator.lam=0.05" / "seed0"
     prov = json.loads((run / "provenance.json").read_text())

@@ -50,6 +50,12 @@ chapters:
       fig6_7:                            # Sec. 6.5.7: actuation of the trained SAC-Reg Ant run (first seed)
         methods: [sac_reg]
         tasks: [Ant]
+      table6_1:                          # Sec. 6.5.4.1: ours (first) vs the baselines; SRCPO still to come
+        methods: [sac_reg, ppo_pid, simmer, seditor, respo]
+        tasks: [Ant, HalfCheetah, Swimmer, Walker2d, Humanoid]
+      table6_2:
+        methods: [td3_reg, ppo_pid, simmer, seditor, respo]
+        tasks: [Ant, HalfCheetah, Swimmer, Walker2d, Humanoid]
       table6_3:                          # Sec. 6.5.8: obs + action noise (sigma 0 is the fig6_3 run)
         methods: [sac_reg]
         tasks: [Ant]

@@ -153,6 +153,27 @@ rule table6_3:
         " --budget {params.budget} --csv {output.csv} --md {output.md}"
 
 
+rule tables6_1_2:
+    """Tables 6.1 / 6.2: relative return and cost of the baselines vs SAC-Reg / TD3-Reg (first method)."""
+    input:
+        csv=f"results/{BUDGET}/ch6/{{table}}.csv",
+    output:
+        csv="tables/{table}.csv",
+        md="tables/{table}.md",
+        provenance="tables/{table}.provenance.json",
+    wildcard_constraints:
+        table="table6_1|table6_2",
+    params:
+        budget=BUDGET,
+        methods=lambda wc: CH6.figures[wc.table].methods,
+        tasks=lambda wc: CH6.figures[wc.table].tasks,
+        method_config=repo_path(CH6.method_config),
+    shell:
+        "{PY} -m chapters.ch6_regulator.tables6_1_2 --table {wildcards.table} --data {input.csv}"
+        " --methods {params.methods} --tasks {params.tasks} --budget {params.budget}"
+        " --config {params.method_config} --csv {output.csv} --md {output.md}"
+
+
 rule ch6:
     """Every chapter-6 target that exists so far."""
     input:
@@ -160,4 +181,6 @@ rule ch6:
         "figures/fig6_5.pdf",
         "figures/fig6_6.pdf",
         "figures/fig6_7.pdf",
+        "tables/table6_1.md",
+        "tables/table6_2.md",
         "tables/table6_3.md",
