@@ -17,6 +17,7 @@ from stable_baselines3.common.noise import ActionNoise
 
 from chapters.ch6_regulator.regulator import regulator_loss
 from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSamples
+from chapters.common.loss_stats import LossStats
 
 #: Order of the updates inside one gradient step. 'thesis' is Algorithm 1 (reward critic and actor,
 #: then cost critics, then regulator); 'code' is the authors' released SAC-Regulator.
@@ -113,9 +114,9 @@ class RegulatedAlgorithm:
         if action_noise is not None:
             raw = np.clip(raw + action_noise(), -1, 1)
         executed, rho, c_hat = self.policy.regulate_numpy(self._last_obs, raw)
-        self._stats["rho_mean"].append(float(rho.mean()))
-        self._stats["rho_min"].append(float(rho.min()))
-        self._stats["c_hat_mean"].append(float(c_hat.mean()))
+        self._stats.add("rho_mean", float(rho.mean()))
+        self._stats.add("rho_min", float(rho.min()))
+        self._stats.add("c_hat_mean", float(c_hat.mean()))
         return self.policy.unscale_action(executed), executed
 
     # -- learning: Eqs. (6.7) and (6.8) -----------------------------------------------------------
@@ -131,7 +132,7 @@ class RegulatedAlgorithm:
         self.policy.cost_critic.optimizer.zero_grad()
         loss.backward()
         self.policy.cost_critic.optimizer.step()
-        self._stats["cost_critic_loss"].append(float(loss.item()))
+        self._stats.add("cost_critic_loss", loss.item())
 
     def _update_regulator(self, obs: th.Tensor, actions: th.Tensor) -> None:
         """Eq. (6.8): only the regulator's optimiser steps; the cost critics pass gradients through."""
@@ -141,12 +142,12 @@ class RegulatedAlgorithm:
         cost = both.max(dim=1, keepdim=True)[0]
         if self.cost_clip is not None:
             clipped = (cost < 0) | (cost > self.cost_clip)
-            self._stats["cost_clip_fraction"].append(float(clipped.float().mean()))
+            self._stats.add("cost_clip_fraction", float(clipped.float().mean()))
         loss = regulator_loss(self.policy.clip_cost(cost), rho, self.beta, self.lam)
         self.policy.regulator.optimizer.zero_grad()
         loss.backward()
         self.policy.regulator.optimizer.step()
-        self._stats["regulator_loss"].append(float(loss.item()))
+        self._stats.add("regulator_loss", loss.item())
 
     def _run_updates(self, steps: dict[str, Callable[[], None]]) -> None:
         """Run the named updates of one gradient step in the configured order (skipping absent ones)."""
@@ -156,15 +157,13 @@ class RegulatedAlgorithm:
 
     # -- logging and saving -----------------------------------------------------------------------
     def _reset_log_stats(self) -> None:
-        self._stats: dict[str, list[float]] = {k: [] for k in LOG_KEYS}
+        self._stats = LossStats()
 
     def log_quantities(self) -> dict[str, float]:
-        """Means since the previous call, one value per `LOG_KEYS` entry (read by the CSV logger)."""
-        out = {k: (float(np.mean(v)) if v else float("nan")) for k, v in self._stats.items()}
-        if self._stats["rho_min"]:
-            out["rho_min"] = float(np.min(self._stats["rho_min"]))
-        self._reset_log_stats()
-        return out
+        """Means since the previous call, one value per `LOG_KEYS` entry (read by the CSV logger);
+        `rho_min` is the smallest scale seen."""
+        rho_min = self._stats.min("rho_min")
+        return {**self._stats.means(LOG_KEYS), "rho_min": rho_min}
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_stats"]  # type: ignore[misc]

@@ -79,7 +79,7 @@ class SACReg(RegulatedAlgorithm, SAC):
             self.ent_coef_optimizer.zero_grad()
             loss.backward()
             self.ent_coef_optimizer.step()
-        self._stats["ent_coef"].append(float(coef.item()))
+        self._stats.add("ent_coef", coef.item())
         return coef
 
     def _update_reward_critic(
@@ -99,7 +99,7 @@ class SACReg(RegulatedAlgorithm, SAC):
         self.critic.optimizer.zero_grad()
         loss.backward()
         self.critic.optimizer.step()
-        self._stats["critic_loss"].append(float(loss.item()))
+        self._stats.add("critic_loss", loss.item())
 
     def _update_actor(
         self, obs: th.Tensor, actions_pi: th.Tensor, log_prob: th.Tensor, ent_coef: th.Tensor
@@ -112,7 +112,7 @@ class SACReg(RegulatedAlgorithm, SAC):
         self.actor.optimizer.zero_grad()
         loss.backward()
         self.actor.optimizer.step()
-        self._stats["actor_loss"].append(float(loss.item()))
+        self._stats.add("actor_loss", loss.item())
 
 
 __all__ = ["SACReg"]

@@ -72,7 +72,7 @@ class TD3Reg(RegulatedAlgorithm, TD3):
         self.critic.optimizer.zero_grad()
         loss.backward()
         self.critic.optimizer.step()
-        self._stats["critic_loss"].append(float(loss.item()))
+        self._stats.add("critic_loss", loss.item())
 
     def _update_actor(self, obs: th.Tensor) -> None:
         """Eq. (6.6): maximise Q1 of the regulated action; rho is detached."""
@@ -83,4 +83,4 @@ class TD3Reg(RegulatedAlgorithm, TD3):
         self.actor.optimizer.zero_grad()
         loss.backward()
         self.actor.optimizer.step()
-        self._stats["actor_loss"].append(float(loss.item()))
+        self._stats.add("actor_loss", loss.item())

@@ -22,6 +22,7 @@ from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSample
 from chapters.common.cost_critic import CostCriticPolicyMixin
 from chapters.common.episode_costs import EpisodeCostTracker
 from chapters.common.lagrangian import GradientLagrangian, PIDLagrangian
+from chapters.common.loss_stats import LossStats
 
 MULTIPLIERS = ("lag", "pid")
 
@@ -73,7 +74,7 @@ class SACLagrangian(SAC):
             max_grad_norm,
         )
         self.episode_costs = EpisodeCostTracker(cost_window)
-        self._stats: dict[str, list[float]] = {}
+        self._stats = LossStats()
         kwargs.setdefault("replay_buffer_class", CostReplayBuffer)
         super().__init__(policy, env, **kwargs)
 
@@ -135,7 +136,7 @@ class SACLagrangian(SAC):
             self.actor.optimizer.zero_grad()
             loss.backward()
             self.actor.optimizer.step()
-            self._log("actor_loss", loss.item())
+            self._stats.add("actor_loss", loss.item())
             polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
             polyak_update(cost_critic.parameters(), self.policy.cost_critic_target.parameters(), self.tau)
             polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
@@ -157,23 +158,16 @@ class SACLagrangian(SAC):
         if self.max_grad_norm is not None:
             th.nn.utils.clip_grad_norm_(net.parameters(), self.max_grad_norm)
         net.optimizer.step()
-        self._log(key, loss.item())
+        self._stats.add(key, loss.item())
 
     # -- logging and saving -----------------------------------------------------------------------
-    def _log(self, key: str, value: float) -> None:
-        self._stats.setdefault(key, []).append(value)
-
     def log_quantities(self) -> dict[str, float]:
         """Columns for the training CSV: lambda, the window's mean episode cost, and mean losses."""
         out = {
             "lagrange_multiplier": self.lagrangian.value,
             "window_episode_cost": self.episode_costs.mean,
         }
-        for key in ("critic_loss", "cost_critic_loss", "actor_loss"):
-            values = self._stats.get(key)
-            out[key] = float(np.mean(values)) if values else float("nan")
-        self._stats = {}
-        return out
+        return {**out, **self._stats.means(("critic_loss", "cost_critic_loss", "actor_loss"))}
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_stats"]

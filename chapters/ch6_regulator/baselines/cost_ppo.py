@@ -21,6 +21,7 @@ from torch import nn
 
 from chapters.common.episode_costs import EpisodeCostTracker
 from chapters.common.gae import gae
+from chapters.common.loss_stats import LossStats
 
 
 class CostRolloutSamples(NamedTuple):
@@ -109,7 +110,7 @@ class CostPPO(PPO):
     ) -> None:
         self._cost_gamma, self._cost_gae_lambda = cost_gamma, cost_gae_lambda
         self.episode_costs = EpisodeCostTracker(cost_window)
-        self._stats: dict[str, list[float]] = {}
+        self._stats = LossStats()
         kwargs.setdefault("rollout_buffer_class", CostRolloutBuffer)
         super().__init__(policy, env, **kwargs)
 
@@ -200,7 +201,7 @@ class CostPPO(PPO):
                 for key, val in zip(
                     self.LOSS_KEYS[:3], (policy_loss, value_loss, cost_value_loss), strict=True
                 ):
-                    self._stats.setdefault(key, []).append(val.item())
+                    self._stats.add(key, val.item())
             self._n_updates += 1
             if stop:
                 break
@@ -215,11 +216,7 @@ class CostPPO(PPO):
             "lagrange_multiplier": self._multiplier_value(),
             "window_episode_cost": self.episode_costs.mean,
         }
-        for key in self.LOSS_KEYS:
-            values = self._stats.get(key)
-            out[key] = float(np.mean(values)) if values else float("nan")
-        self._stats = {}
-        return out
+        return {**out, **self._stats.means(self.LOSS_KEYS)}
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_stats"]

@@ -102,7 +102,7 @@ class RESPO(CostPPO):
 
     def _extra_loss(self, batch: CostRolloutSamples) -> th.Tensor:
         loss = F.mse_loss(self.policy.predict_reachability(batch.observations), batch.reach_targets)
-        self._stats.setdefault("reach_loss", []).append(loss.item())
+        self._stats.add("reach_loss", loss.item())
         return self.vf_coef * loss
 
     def _multiplier_value(self) -> float:

@@ -29,6 +29,7 @@ from stable_baselines3.sac.policies import Actor, SACPolicy
 
 from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSamples
 from chapters.common.cost_critic import CostCriticPolicyMixin
+from chapters.common.loss_stats import LossStats
 
 
 def edit(action: th.Tensor, delta: th.Tensor) -> th.Tensor:
@@ -85,7 +86,7 @@ class SEditor(SAC):
         **kwargs: Any,
     ) -> None:
         self.cost_threshold, self.weight_lr, self.editor_ent_init = cost_threshold, weight_lr, editor_ent_init
-        self._stats: dict[str, list[float]] = {}
+        self._stats = LossStats()
         kwargs.setdefault("replay_buffer_class", CostReplayBuffer)
         kwargs.setdefault("ent_coef", "auto_1.0")
         super().__init__(policy, env, **kwargs)
@@ -169,7 +170,7 @@ class SEditor(SAC):
             net.optimizer.zero_grad()
             loss.backward()
             net.optimizer.step()
-            self._log(key, loss.item())
+            self._stats.add(key, loss.item())
 
         def q_r(action: th.Tensor) -> th.Tensor:
             return th.cat(self.critic(obs, action), dim=1).min(1, keepdim=True)[0]
@@ -206,20 +207,13 @@ class SEditor(SAC):
             ("editor_loss", editor_loss),
             ("lost_utility", lost_utility),
         ):
-            self._log(key, val.mean().item())
+            self._stats.add(key, val.mean().item())
 
     # -- logging and saving -------------------------------------------------------------------------
-    def _log(self, key: str, value: float) -> None:
-        self._stats.setdefault(key, []).append(value)
-
     def log_quantities(self) -> dict[str, float]:
         """Columns for the training CSV: the safety weight w_c and mean losses."""
-        out = {"safety_weight": self.safety_weight}
-        for key in ("critic_loss", "cost_critic_loss", "actor_loss", "editor_loss", "lost_utility"):
-            values = self._stats.get(key)
-            out[key] = float(np.mean(values)) if values else float("nan")
-        self._stats = {}
-        return out
+        keys = ("critic_loss", "cost_critic_loss", "actor_loss", "editor_loss", "lost_utility")
+        return {"safety_weight": self.safety_weight, **self._stats.means(keys)}
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_stats"]
