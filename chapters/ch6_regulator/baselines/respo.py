@@ -85,7 +85,7 @@ class RESPO(CostPPO):
         )
         if self.episode_costs:
             violation = self.episode_costs.mean - self.cost_limit
-            loss = -self.theta * violation * p_safe.mean()
+            loss = -self.theta * violation * float(p_safe.mean())  # theta lives on the CPU
             self.theta_optimizer.zero_grad()
             loss.backward()
             self.theta_optimizer.step()
