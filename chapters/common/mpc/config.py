@@ -19,6 +19,7 @@ class ObstacleModel(StrEnum):
     GAUSSIAN = "gaussian"  # cost D * (sum_k exp(-|p - o_k|^2 / s^2))^2, Eq. (3.2a), chapter-3 teacher
     HARD = "hard"  # constraint |p - o_k|^2 >= delta^2, Eq. (5.2f), chapter-5 static shield
     INVERSE_DISTANCE = "inverse_distance"  # cost sum_k w_k / |p - o_k|, Eq. (5.3a), chapter-5 dynamic shield
+    EXPONENTIAL = "exponential"  # cost D_exp sum_k exp(-rate (|p - o_k| - offset_k))^2, all nodes, Eq. (4.2a)
 
 
 class MPCWeights(StrictModel):
@@ -31,10 +32,13 @@ class MPCWeights(StrictModel):
     d_e: float = 20.0  # Gaussian obstacle weight, terminal
     r0: Pair = (0.0, 0.0)  # tracking weight on u_0 - u_ref (Eq. 5.2a R_0); used when `tracking` is on
     w_obst: list[float] = Field(default_factory=list)  # per-point weights of Eq. (5.3a); [] -> 1.0 each
+    d_exp: float = 4.0  # exponential proximity weight D of Eq. (4.2a), every node (reference sheet: W = 4)
+    w_keep: float = 1.0  # distance-keeping weight on (|p - c_m| - rho)^2, every node (with keep points)
 
     @model_validator(mode="after")
     def _non_negative(self) -> MPCWeights:
         values = [*self.q, *self.r, *self.q_e, self.d, self.d_e, *self.r0, *self.w_obst]
+        values += [self.d_exp, self.w_keep]
         if any(v < 0 for v in values):
             raise ValueError("MPC weights must be >= 0")
         return self
@@ -52,6 +56,10 @@ class MPCConfig(StrictModel):
     gaussian_scale: float = Field(0.17, gt=0)  # s in exp(-((x-ox)/s)^2 - ((y-oy)/s)^2), reference sheet
     safety_distance: float = Field(0.3, ge=0)  # delta of Eq. (5.2f), default for solve-time parameter
     inverse_distance_eps: float = Field(1e-2, gt=0)  # 1/sqrt(d^2 + eps^2) keeps Eq. (5.3a) finite
+    exp_rate: float = Field(10.0, ge=0)  # rate in exp(-rate d) (EXPONENTIAL), default of the solve-time value
+    distance_eps: float = Field(1e-3, gt=0)  # sqrt(d^2 + eps^2): smooth distance, exponential and keep terms
+    n_keep_points: int = Field(0, ge=0)  # M points to keep distance rho from (build-time size); 0 = term off
+    keep_distance: float = Field(1.0, ge=0)  # rho of the distance-keeping term (solve-time value default)
     park_position: Pair = (100.0, 100.0)  # where unused obstacle points go (reference default)
     tracking: bool = False  # add ||u_0 - u_ref||^2_{R0} in place of ||u_0||^2_R (Eq. 5.2a; chapters 4/5)
     v_bounds: Pair = (-0.5, 0.5)  # m/s (reference sheet; chapter 5: (0, 1))
@@ -64,6 +72,7 @@ class MPCConfig(StrictModel):
     max_iter: int = Field(100, ge=1)
     tol: float = Field(1e-6, gt=0)
     warm_start: bool = True  # start each solve from the time-shifted previous solution
+    fallback: Literal["previous_plan", "stop"] = "previous_plan"  # failed solve: last plan's action, or stop
     detour: bool = True  # side-committed initial guess when an obstacle blocks the goal line (stall trap)
     detour_trigger: float = Field(0.3, gt=0)  # a point closer than this to the robot-goal line blocks it
     detour_clearance: float = Field(0.6, gt=0)  # lateral offset of the detour waypoint from the obstacle

@@ -1,4 +1,4 @@
-"""Multiple-shooting OCP of Eq. (3.2) (and its Eq. 5.2/5.3 variants) as one parametric CasADi NLP.
+"""Multiple-shooting OCP of Eq. (3.2) (and its Eq. 4.2/5.2/5.3 variants) as one parametric CasADi NLP.
 
 Decision vector, stage-wise as FATROP needs it: w = [u_0, x_1, u_1, x_2, ..., u_{N-1}, x_N]. The measured
 state x_0 is a parameter, not a variable (constraint 3.2b is substituted), so no state bound can make the
@@ -10,7 +10,11 @@ Cost, the NONLINEAR_LS structure of the authors' teacher written out as a plain 
     stage k < N: ||(x, y, phi)_k - ref||^2_Q + ||u_k||^2_R + D o_k^2 (tracking: k=0 has ||u_0 - u_ref||^2_R0)
     terminal:    ||(x, y, phi)_N - ref_e||^2_Qe + D_e o_N^2
 with o_k = sum_j exp(-((x_k - ox_j)/s)^2 - ((y_k - oy_j)/s)^2) (GAUSSIAN) plus sum_j w_j / dist_kj on every
-node (INVERSE_DISTANCE, Eq. 5.3a). Node-0 state terms only depend on parameters: constants in the cost.
+node (INVERSE_DISTANCE, Eq. 5.3a) plus D_exp sum_j exp(-rate (dist_kj - offset_j))^2 on every node
+(EXPONENTIAL, Eq. 4.2a; offset_j, e.g. a radius, measures the distance to a surface instead of a centre), and,
+with M keep points c_m, w_keep sum_m (|p_k - c_m| - rho)^2 on every node (keep distance rho to those points).
+The exponential and keep terms use the smooth distance sqrt(d^2 + eps^2). Node-0 state terms only depend on
+parameters: constants in the cost.
 acados' factor 1/2 on least-squares costs is dropped (it scales every term alike), and stage terms are not
 multiplied by dt (Eq. 3.2a is a plain sum; Table 3.1's weights are read that way).
 All weights, references, obstacle points, s and delta are parameters, so nothing is rebuilt per step.
@@ -42,7 +46,13 @@ _PARAM_BLOCKS = (
     ("w_obst", lambda k: k),  # Eq. (5.3a) per-point weights
     ("scale", lambda k: 1),  # Gaussian width s
     ("delta", lambda k: 1),  # safety distance of Eq. (5.2f)
+    ("d_exp", lambda k: 1),  # exponential proximity weight, Eq. (4.2a)
+    ("exp_rate", lambda k: 1),  # rate of exp(-rate d)
+    ("obs_offset", lambda k: k),  # per-point distance offsets of the exponential term
+    ("w_keep", lambda k: 1),  # distance-keeping weight
+    ("keep_rho", lambda k: 1),  # distance rho to keep
 )
+_KEEP_BLOCK = "keep"  # M keep points (cx_1, cy_1, ..., cx_M, cy_M); sized by n_keep, last block
 
 
 @dataclass(frozen=True)
@@ -52,16 +62,18 @@ class ParamLayout:
     n_obstacles: int
     slices: dict[str, slice]
     size: int
+    n_keep: int = 0
 
     @classmethod
-    def make(cls, n_obstacles: int) -> ParamLayout:
-        """Layout for K = `n_obstacles` obstacle points."""
+    def make(cls, n_obstacles: int, n_keep: int = 0) -> ParamLayout:
+        """Layout for K = `n_obstacles` obstacle points and M = `n_keep` keep-distance points."""
         slices, start = {}, 0
         for name, size_of in _PARAM_BLOCKS:
             n = size_of(n_obstacles)
             slices[name] = slice(start, start + n)
             start += n
-        return cls(n_obstacles, slices, start)
+        slices[_KEEP_BLOCK] = slice(start, start + 2 * n_keep)
+        return cls(n_obstacles, slices, start + 2 * n_keep, n_keep)
 
     def pack(
         self,
@@ -73,8 +85,16 @@ class ParamLayout:
         scale: float,
         delta: float,
         u_ref: Sequence[float] = (0.0, 0.0),
+        *,
+        exp_rate: float = 10.0,
+        obstacle_offsets: Sequence[float] | None = None,
+        keep_points: np.ndarray | None = None,
+        keep_distance: float = 1.0,
     ) -> np.ndarray:
-        """Parameter vector from named values; `obstacles` is (K, 2), already parked/padded."""
+        """Parameter vector from named values; `obstacles` is (K, 2), already parked/padded.
+
+        `obstacle_offsets` (K,) defaults to zeros; `keep_points` must be (M, 2) when M > 0.
+        """
         p = np.empty(self.size)
         s = self.slices
         p[s["x_init"]] = x_init
@@ -91,6 +111,18 @@ class ParamLayout:
         p[s["w_obst"]] = weights.w_obst if weights.w_obst else 1.0
         p[s["scale"]] = scale
         p[s["delta"]] = delta
+        p[s["d_exp"]] = weights.d_exp
+        p[s["exp_rate"]] = exp_rate
+        p[s["obs_offset"]] = 0.0 if obstacle_offsets is None else obstacle_offsets
+        p[s["w_keep"]] = weights.w_keep
+        p[s["keep_rho"]] = keep_distance
+        if self.n_keep:
+            if keep_points is None:
+                raise ValueError(f"keep_points: {self.n_keep} points needed (n_keep_points)")
+            pts = np.asarray(keep_points, dtype=float).reshape(-1)
+            if pts.size != 2 * self.n_keep:
+                raise ValueError(f"keep_points: {self.n_keep} points needed, got {pts.size // 2}")
+            p[s[_KEEP_BLOCK]] = pts
         return p
 
 
@@ -131,27 +163,44 @@ class OCP:
         return w
 
 
-def _obstacle_terms(
-    pos: ca.SX, obs: ca.SX, scale: ca.SX, w_obst: ca.SX, eps: float, models: list[ObstacleModel]
-) -> tuple[ca.SX, ca.SX]:
-    """(Gaussian proximity o = sum_j exp(-|p - o_j|^2 / s^2), sum_j w_j / dist_j) at one node."""
+def _obstacle_terms(pos: ca.SX, par: dict[str, ca.SX], config: MPCConfig) -> tuple[ca.SX, ca.SX]:
+    """(Gaussian proximity o = sum_j exp(-|p - o_j|^2 / s^2), the node's additive obstacle cost) at one node.
+
+    The additive cost is sum_j w_j / dist_j (INVERSE_DISTANCE) plus D_exp sum_j exp(-rate (dist_j - off_j))^2
+    (EXPONENTIAL).
+    """
+    models = config.obstacle_models
+    obs, scale = par["obs"], par["scale"]
     o = ca.SX(0)
-    inv = ca.SX(0)
+    add = ca.SX(0)
     for j in range(obs.numel() // 2):
         dx = pos[0] - obs[2 * j]
         dy = pos[1] - obs[2 * j + 1]
         if ObstacleModel.GAUSSIAN in models:
             o += ca.exp(-((dx / scale) ** 2) - (dy / scale) ** 2)
         if ObstacleModel.INVERSE_DISTANCE in models:
-            inv += w_obst[j] / ca.sqrt(dx**2 + dy**2 + eps**2)
-    return o, inv
+            add += par["w_obst"][j] / ca.sqrt(dx**2 + dy**2 + config.inverse_distance_eps**2)
+        if ObstacleModel.EXPONENTIAL in models:
+            dist = ca.sqrt(dx**2 + dy**2 + config.distance_eps**2) - par["obs_offset"][j]
+            add += par["d_exp"] * ca.exp(-par["exp_rate"] * dist) ** 2
+    return o, add
+
+
+def _keep_term(pos: ca.SX, par: dict[str, ca.SX], config: MPCConfig) -> ca.SX:
+    """w_keep sum_m (|p - c_m| - rho)^2: hold distance rho to the M keep points at one node."""
+    cost = ca.SX(0)
+    keep = par[_KEEP_BLOCK]
+    for m in range(config.n_keep_points):
+        dist = ca.sqrt((pos[0] - keep[2 * m]) ** 2 + (pos[1] - keep[2 * m + 1]) ** 2 + config.distance_eps**2)
+        cost += (dist - par["keep_rho"]) ** 2
+    return par["w_keep"] * cost
 
 
 def build_ocp(config: MPCConfig) -> OCP:
-    """Build the parametric multiple-shooting NLP of Eq. (3.2)/(5.2)/(5.3) for `config` (no solver yet)."""
+    """Build the parametric multiple-shooting NLP of Eq. (3.2)/(4.2)/(5.2)/(5.3) for `config` (no solver)."""
     n, k_obs = config.horizon_steps, config.n_obstacles
     models = list(config.obstacle_models)
-    layout = ParamLayout.make(k_obs)
+    layout = ParamLayout.make(k_obs, config.n_keep_points)
     p = ca.SX.sym("p", layout.size)
     par = {name: p[s] for name, s in layout.slices.items()}
 
@@ -171,19 +220,19 @@ def build_ocp(config: MPCConfig) -> OCP:
     row = 0
     for k in range(n + 1):
         pos = x[k][:2]
-        o, inv = _obstacle_terms(
-            pos, par["obs"], par["scale"], par["w_obst"], config.inverse_distance_eps, models
-        )
+        o, extra = _obstacle_terms(pos, par, config)
+        if config.n_keep_points:
+            extra += _keep_term(pos, par, config)
         if k < n:
             err = x[k] - par["ref"]
-            cost += ca.dot(par["q"], err**2) + par["d"] * o**2 + inv
+            cost += ca.dot(par["q"], err**2) + par["d"] * o**2 + extra
             if config.tracking and k == 0:
                 cost += ca.dot(par["r0"], (u[0] - par["u_ref"]) ** 2)
             else:
                 cost += ca.dot(par["r"], u[k] ** 2)
         else:
             err = x[k] - par["ref_e"]
-            cost += ca.dot(par["q_e"], err**2) + par["d_e"] * o**2 + inv
+            cost += ca.dot(par["q_e"], err**2) + par["d_e"] * o**2 + extra
         if k < n:  # gap-closing rows x_{k+1} - F(x_k, u_k), sign as FATROP requires
             g_parts.append(x[k + 1] - rk4_step(x[k], u[k], config.dt, config.rk4_substeps))
             gap_rows.append(list(range(row, row + NX)))

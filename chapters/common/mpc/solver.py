@@ -3,7 +3,11 @@
 A failed solve (solver status not successful, non-finite output, or a CasADi exception) is never silent: it is
 counted (`n_failures`), logged as a warning, and answered with a documented fallback flagged in the result:
 the action the last successful plan scheduled for the current time (`fallback_kind='previous_plan'`), or,
-once that plan's horizon is used up or when there is none, the stop action v = w = 0 (`'stop'`).
+once that plan's horizon is used up or when there is none, the stop action v = w = 0 (`'stop'`);
+`config.fallback='stop'` always stops.
+
+One compiled solver may serve several robots of the same problem: `save_warm_start` / `restore_warm_start`
+swap the per-robot memory (last plan, its age, detour side) in and out around each `solve`.
 
 Goal angle: with a goal (gx, gy) the heading reference is the bearing from the robot to the goal, recomputed
 every solve (our reading of the reference's `goal_angle`); a goal (gx, gy, phi) fixes it.
@@ -142,6 +146,15 @@ class _Plan:
     lam_g: np.ndarray
 
 
+@dataclass
+class WarmStart:
+    """A solver's memory of one problem instance (one robot): its last plan, that plan's age, detour side."""
+
+    plan: _Plan | None = None
+    plan_age: int = 0
+    side: int = 0
+
+
 class MPCSolver:
     """The compiled MPC of `config`: call `solve` once per control period; `reset` between episodes."""
 
@@ -170,19 +183,38 @@ class MPCSolver:
         self._plan_age = 0  # solves since the plan was computed
         self._side = 0  # committed detour side: +1 left, -1 right, 0 none
 
+    def save_warm_start(self) -> WarmStart:
+        """The current per-problem memory, to be given back with `restore_warm_start` (no copy is made)."""
+        return WarmStart(self._plan, self._plan_age, self._side)
+
+    def restore_warm_start(self, warm: WarmStart | None) -> None:
+        """Continue from a saved memory (None: as after `reset`); lets one build serve several robots."""
+        warm = warm or WarmStart()
+        self._plan, self._plan_age, self._side = warm.plan, warm.plan_age, warm.side
+
     # ------------------------------------------------------------------ helpers
     def _obstacle_block(
-        self, state: np.ndarray, obstacles: np.ndarray | None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """(K, 2) points for the OCP (K nearest real ones, rest parked) and the real points kept."""
+        self, state: np.ndarray, obstacles: np.ndarray | None, offsets: Sequence[float] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(K, 2) points for the OCP (K nearest real ones, rest parked), their (K,) offsets, the real points.
+
+        'Nearest' is by distance minus offset; parked points get offset 0.
+        """
         k = self.config.n_obstacles
         pts = np.empty((0, 2)) if obstacles is None else np.asarray(obstacles, dtype=float).reshape(-1, 2)
-        pts = pts[np.all(np.isfinite(pts), axis=1)]
+        off = np.zeros(len(pts)) if offsets is None else np.asarray(offsets, dtype=float).reshape(-1)
+        if off.shape != (len(pts),):
+            raise ValueError(f"obstacle_offsets: {len(pts)} values needed, got {off.size}")
+        keep = np.all(np.isfinite(pts), axis=1)
+        pts, off = pts[keep], off[keep]
         if len(pts) > k:
-            pts = pts[np.argsort(np.hypot(*(pts - state[:2]).T))[:k]]
+            order = np.argsort(np.hypot(*(pts - state[:2]).T) - off)[:k]
+            pts, off = pts[order], off[order]
         block = np.tile(np.asarray(self.config.park_position, dtype=float), (k, 1))
         block[: len(pts)] = pts
-        return block, pts
+        off_block = np.zeros(k)
+        off_block[: len(pts)] = off
+        return block, off_block, pts
 
     def _references(
         self, state: np.ndarray, goal: Sequence[float], goal_terminal: Sequence[float] | None
@@ -267,7 +299,7 @@ class MPCSolver:
     def _fallback(self) -> tuple[np.ndarray, str]:
         """The last good plan's action for the current time, else stop."""
         cfg = self.config
-        if self._plan is not None:
+        if self._plan is not None and cfg.fallback == "previous_plan":
             k = int(self._plan_age * cfg.control_period_s / cfg.dt + 1e-9)
             if k < cfg.horizon_steps:
                 return self._plan.controls[k].copy(), "previous_plan"
@@ -285,10 +317,15 @@ class MPCSolver:
         goal_terminal: Sequence[float] | None = None,
         safety_distance: float | None = None,
         gaussian_scale: float | None = None,
+        exp_rate: float | None = None,
+        obstacle_offsets: Sequence[float] | None = None,
+        keep_points: np.ndarray | Sequence[Sequence[float]] | None = None,
+        keep_distance: float | None = None,
     ) -> MPCSolution:
         """Solve Eq. (3.2) from `state` toward `goal` ((gx, gy) or (gx, gy, phi)) with obstacle points (m, 2).
 
-        `weights`, `u_ref`, `safety_distance` and `gaussian_scale` are solve-time parameters (no rebuild).
+        `weights`, `u_ref`, `safety_distance`, `gaussian_scale`, `exp_rate`, `obstacle_offsets` (m,),
+        `keep_points` (M, 2) and `keep_distance` are solve-time parameters (no rebuild).
         """
         t_step = time.perf_counter()
         cfg = self.config
@@ -296,7 +333,9 @@ class MPCSolver:
         if self._plan is not None:
             self._plan_age += 1
         ref, ref_e = self._references(state, goal, goal_terminal)
-        block, points = self._obstacle_block(state, None if obstacles is None else np.asarray(obstacles))
+        block, offsets, points = self._obstacle_block(
+            state, None if obstacles is None else np.asarray(obstacles), obstacle_offsets
+        )
         p = self.ocp.layout.pack(
             state,
             ref,
@@ -306,6 +345,10 @@ class MPCSolver:
             cfg.gaussian_scale if gaussian_scale is None else gaussian_scale,
             cfg.safety_distance if safety_distance is None else safety_distance,
             (0.0, 0.0) if u_ref is None else u_ref,
+            exp_rate=cfg.exp_rate if exp_rate is None else exp_rate,
+            obstacle_offsets=offsets,
+            keep_points=None if keep_points is None else np.asarray(keep_points, dtype=float),
+            keep_distance=cfg.keep_distance if keep_distance is None else keep_distance,
         )
         guesses, blocker = self._initial_guesses(state, ref, points)
         bounds = {"p": p, "lbx": self.ocp.lbx, "ubx": self.ocp.ubx, "lbg": self.ocp.lbg, "ubg": self.ocp.ubg}
