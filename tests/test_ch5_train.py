@@ -78,3 +78,40 @@ def test_shielded_methods_train_without_nan(method: str, small_config: Path, tmp
     obs, _ = BulletNavEnv("b").reset(seed=1)
     action, _ = model.predict(obs, deterministic=True)
     assert action.shape == (2,) and 0.0 <= action[0] <= 1.0 and abs(action[1]) <= 0.75
+
+
+def test_resume_restores_the_supervisor_and_the_run_totals(small_config: Path, tmp_path: Path) -> None:
+    """A checkpoint holds the env-side state (supervisor networks + buffer, counters, shield statistics)."""
+    from chapters.ch5_shield.config import load_config
+    from chapters.ch5_shield.methods import make_env
+    from chapters.common.budget import load_budget
+
+    cfg = load_config(small_config)
+    budget = load_budget(REPO / "workflow" / "config.yaml", "ch5", "smoke").model_copy(
+        update={"learning_starts": 20}
+    )
+    env = make_env(cfg, "ours", "a", budget, seed=0)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        _, _, term, trunc, _ = env.step(rng.uniform([0, -0.75], [1, 0.75]))
+        if term or trunc:
+            env.reset()
+    env.save_extras(tmp_path)
+
+    fresh = make_env(cfg, "ours", "a", budget, seed=1)
+    assert fresh.supervisor.stored == 0 and fresh.steps == 0
+    fresh.load_extras(tmp_path)
+    assert (fresh.steps, fresh.goals, fresh.collisions, fresh.episodes) == (
+        env.steps,
+        env.goals,
+        env.collisions,
+        env.episodes,
+    )
+    assert fresh.shield.n_solves == env.shield.n_solves == 40
+    assert fresh.supervisor.updates == env.supervisor.updates > 0
+    assert fresh.supervisor.sac.replay_buffer.size() == env.supervisor.sac.replay_buffer.size() > 0
+    for a, b in zip(
+        env.supervisor.sac.policy.parameters(), fresh.supervisor.sac.policy.parameters(), strict=True
+    ):
+        assert np.array_equal(a.detach().numpy(), b.detach().numpy())

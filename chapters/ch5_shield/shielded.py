@@ -19,6 +19,8 @@ so every method is counted the same way.
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -130,6 +132,34 @@ class ShieldedNav(gym.Wrapper):
         o, a, r = self._pending
         self.supervisor.store(o, a, r, next_obs, terminated, risky, truncated)
         self._pending = None
+
+    # ------------------------------------------------------------------ checkpointing (CheckpointExtras)
+    _COUNTERS = ("steps", "goals", "collisions", "stuck", "episodes", "failures", "supervisor_return")
+
+    def save_extras(self, directory: Path) -> None:
+        """Run counters, shield solve statistics and the supervisor, beside the task agent's checkpoint."""
+        state: dict[str, Any] = {k: getattr(self, k) for k in self._COUNTERS}
+        if self.shield is not None:
+            state["shield"] = {
+                "n_solves": self.shield.solver.n_solves,
+                "n_failures": self.shield.solver.n_failures,
+            }
+            np.save(directory / "shield_solve_times.npy", np.asarray(self.shield.solve_times, dtype=float))
+        if self.supervisor is not None:
+            self.supervisor.save_state(directory)
+        (directory / "shielded_state.json").write_text(json.dumps(state))
+
+    def load_extras(self, directory: Path) -> None:
+        """Inverse of `save_extras` (a resumed run's accumulated curves continue where they stopped)."""
+        state = json.loads((directory / "shielded_state.json").read_text())
+        for k in self._COUNTERS:
+            setattr(self, k, state[k])
+        if self.shield is not None:
+            self.shield.solver.n_solves = state["shield"]["n_solves"]
+            self.shield.solver.n_failures = state["shield"]["n_failures"]
+            self.shield.solve_times = np.load(directory / "shield_solve_times.npy").tolist()
+        if self.supervisor is not None:
+            self.supervisor.load_state(directory)
 
     # ------------------------------------------------------------------ logging
     def ch5_quantities(self) -> dict[str, float]:

@@ -12,6 +12,7 @@ updates per env step (task agent: 1); the learning rate decays linearly over the
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -208,6 +209,31 @@ class Supervisor:
     # ------------------------------------------------------------------ persistence
     def save(self, path: str | Path) -> None:
         self.sac.save(path)
+
+    def save_state(self, directory: str | Path) -> None:
+        """Networks, optimisers, replay buffer and counters: a resumed run continues the same supervisor."""
+        d = Path(directory)
+        self.sac.save(d / "supervisor.zip")
+        self.sac.save_replay_buffer(d / "supervisor_buffer.pkl")
+        counters = {
+            "steps": self.steps,
+            "updates": self.updates,
+            "stored": self.stored,
+            "rng": self.rng.bit_generator.state,
+        }
+        (d / "supervisor_state.json").write_text(json.dumps(counters))
+
+    def load_state(self, directory: str | Path) -> None:
+        """Inverse of `save_state`."""
+        d = Path(directory)
+        self.sac = SAC.load(d / "supervisor.zip", env=_SpaceOnly(self.obs_dim), device=self.sac.device)
+        self.sac.set_logger(configure(None, []))
+        self.sac.load_replay_buffer(d / "supervisor_buffer.pkl")
+        counters = json.loads((d / "supervisor_state.json").read_text())
+        self.steps, self.updates, self.stored = counters["steps"], counters["updates"], counters["stored"]
+        self.rng.bit_generator.state = counters["rng"]
+        self.sac.num_timesteps = self.steps
+        self.sac._current_progress_remaining = max(0.0, 1.0 - self.steps / self.total_steps)
 
     def load_policy(self, path: str | Path) -> None:
         """Replace the networks by a saved supervisor's (for evaluation and Fig. 5.5)."""

@@ -70,6 +70,7 @@ def main(argv: list[str] | None = None) -> None:
         eval_env=None,
         device=device,
         progress=not args.no_progress,
+        extras=env,  # the supervisor, the shield's counters and the run totals resume with the task agent
     )
     if env.shield is not None:
         write_json_atomic(

@@ -10,7 +10,7 @@ import json
 import time
 from collections import deque
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
@@ -23,6 +23,14 @@ from chapters.common.run_dir import RunDir
 
 #: Training episodes averaged into the logged `episode_return` / `episode_cost`.
 EPISODE_WINDOW = 5
+
+
+class CheckpointExtras(Protocol):
+    """State outside the SB3 model that a resumed run needs (e.g. a second agent living in the env)."""
+
+    def save_extras(self, directory: Path) -> None: ...
+
+    def load_extras(self, directory: Path) -> None: ...
 
 
 class SafetyLogger(BaseCallback):
@@ -40,8 +48,10 @@ class SafetyLogger(BaseCallback):
         eval_env: gym.Env | None = None,
         eval_seed: int = 10_000,
         state_extra: dict[str, Any] | None = None,
+        extras: CheckpointExtras | None = None,
     ) -> None:
         super().__init__()
+        self.extras = extras
         self.run, self.log = run, CSVLog(run.partial_log)
         self.log_every, self.eval_every = log_every, eval_every
         self.eval_episodes, self.checkpoint_every = eval_episodes, checkpoint_every
@@ -89,6 +99,8 @@ class SafetyLogger(BaseCallback):
         self.model.save(self.run.ckpt_model)
         if hasattr(self.model, "save_replay_buffer"):
             self.model.save_replay_buffer(self.run.ckpt_buffer)
+        if self.extras is not None:
+            self.extras.save_extras(self.run.ckpt)
         write_json_atomic(self.run.ckpt_state, self.state())
 
     # -- SB3 hooks ---------------------------------------------------------------------------------

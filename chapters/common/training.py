@@ -21,7 +21,7 @@ from chapters.common.budget import Budget
 from chapters.common.progress import ProgressBar
 from chapters.common.provenance import config_hash, provenance_record, write_json_atomic
 from chapters.common.run_dir import RunDir
-from chapters.common.safety_logger import SafetyLogger, read_state
+from chapters.common.safety_logger import CheckpointExtras, SafetyLogger, read_state
 
 
 def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
@@ -40,11 +40,13 @@ def train_run(
     eval_env: gym.Env | None,
     device: str = "auto",
     progress: bool = True,
+    extras: CheckpointExtras | None = None,
 ) -> BaseAlgorithm:
     """Train (or resume) one run and write `train.csv`, `model.zip`, `provenance.json` at the end.
 
     A checkpoint whose config hash matches is resumed; one from a different config is discarded.
     SIGINT/SIGTERM save a checkpoint before the process exits, so an interrupted run loses nothing.
+    `extras` checkpoints state outside the model (e.g. chapter 5's supervisor in the env) alongside it.
     """
     run = RunDir(Path(run_root)).make()
     chash = config_hash(config)
@@ -61,6 +63,7 @@ def train_run(
         eval_env=eval_env,
         eval_seed=10_000 + seed,
         state_extra={"config_hash": chash},
+        extras=extras,
     )
     state = read_state(run.ckpt_state)
     resumed_from = None
@@ -69,6 +72,8 @@ def train_run(
         if run.ckpt_buffer.is_file() and hasattr(model, "load_replay_buffer"):
             model.load_replay_buffer(run.ckpt_buffer)
         logger.restore(state)
+        if extras is not None:
+            extras.load_extras(run.ckpt)
         resumed_from = int(state["step"])
     else:
         shutil.rmtree(run.ckpt, ignore_errors=True)
