@@ -8,6 +8,7 @@
 """
 
 from envs_src.bullet_nav import register_bullet_nav_envs
+from envs_src.formation import register_formation_envs  # noqa: F401  (importing it registers Formation*-v0)
 from envs_src.nav2d import register_nav2d_envs
 from envs_src.safety_critical import register_safety_critical_envs
 from envs_src.safety_velocity import (
