@@ -319,7 +319,7 @@ def _collinear(d: float) -> tuple[np.ndarray, np.ndarray]:
 def _face_to_face(d: float) -> tuple[np.ndarray, np.ndarray]:
     """Robots 0 and 1 0.8 m apart facing each other, robot 2 0.8 m behind facing them; target behind the
     pair, so driving straight collides (unseen in training)."""
-    states = np.array([[-0.4, 0.0, 0.0], [0.4, 0.0, math.pi], [0.0, -0.8, math.pi / 2]])
+    states = np.array([[-0.4, 0.0, 0.0], [0.4, 0.0, -math.pi], [0.0, -0.8, math.pi / 2]])  # yaw in [-pi, pi)
     return states, np.array([0.0, 2.0])
 
 
