@@ -114,7 +114,7 @@ def test_n_robots_reset_option_rebuilds_the_spaces_for_that_episode():
 
 
 def test_v_max_option_and_previous_action_entries():
-    env, _ = placed([[0, 0, 0], [0, 2, 0], [0, -2, 0]], v_max=None)
+    env, _ = placed([[0, 0, 0], [0, 2, 0], [0, -2, 0]])
     obs, *_ = env.step(np.array([[0.5, 0.375], [2.0, -3.0], [0.0, 0.0]], dtype=np.float32))
     np.testing.assert_allclose(obs[:, 8], [0.5, 1.0, 0.0], atol=1e-6)  # executed (clipped) v / v_max
     np.testing.assert_allclose(obs[:, 9], [0.75, 0.0, 0.5], atol=1e-6)  # (w + w_max) / (2 w_max)

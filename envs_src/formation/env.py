@@ -129,20 +129,36 @@ class TeamScene(Scene):
         self._bprod = np.empty((nr, n, b), dtype=np.float32)
         self._binv = np.empty((nr, b), dtype=np.float32)
         self._bt, self._bd = np.zeros((nr, n)), np.zeros((nr, n))
-        self._obstacle_columns = np.setdiff1d(np.arange(n), self.robot_columns)
+        self._r_clear = self._r_pad.copy()  # subtracted from the distances; -inf drops the robots' columns
+        self._r_clear[self.robot_columns] = -np.inf
+        self._m_points = np.zeros((0, 5))
+
+    def move(self, points: np.ndarray) -> None:
+        """:meth:`Scene.move`, with a fast path when every moving primitive is a circle (position features
+        (x, y, 0, 0, |p|^2 - r^2))."""
+        if len(self._m_seg):
+            super().move(points)
+            return
+        z = self._m_points
+        if len(z) != len(points):
+            z = self._m_points = np.zeros((len(points), 5))
+        z[:, :2] = points
+        z[:, 4] = (points * points).sum(axis=1)
+        z[:, 4] -= self._m_r2
+        self.centres[self._m_circ] = points
+        self._t.ravel()[self._m_idx] = self._m_t0 + self._m_coef * z.ravel()[self._m_feat]
 
     def sense_all(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Ray-cast every robot's lidar at poses (N, 3) = (x, y, yaw): (pooled sectors (N, S) float32 m,
         full ranges (N, B) float32 m in the lidar's column order, clearance (N,) from each centre to the
         nearest obstacle surface, the robots excluded)."""
-        x, y = poses[:, 0], poses[:, 1]
+        xy, u = poses[:, :2], self._bu
         c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-        u = self._bu
         u[:, 0], u[:, 1] = c, s
-        np.multiply(c[:, None], poses[:, :2], out=u[:, 2:4])
-        np.multiply(s[:, None], poses[:, :2], out=u[:, 4:6])
-        u[:, 7:9] = poses[:, :2]
-        u[:, 9] = x * x + y * y
+        np.multiply(c[:, None], xy, out=u[:, 2:4])
+        np.multiply(s[:, None], xy, out=u[:, 4:6])
+        u[:, 7:9] = xy
+        u[:, 9] = (xy * xy).sum(axis=1)
         np.matmul(u, self._t.T, out=self._blin)
         prod, inv = self._bprod, self._binv
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -165,9 +181,8 @@ class TeamScene(Scene):
         d += self._bsq
         np.abs(d, out=d)
         np.sqrt(d, out=d)
-        d -= self._r_pad
-        clearance = d[:, self._obstacle_columns].min(axis=1, initial=np.inf)
-        return pooled, ranges, clearance
+        d -= self._r_clear
+        return pooled, ranges, d.min(axis=1)
 
 
 class FormationEnv(gymnasium.Env):
@@ -205,7 +220,7 @@ class FormationEnv(gymnasium.Env):
         self.target_timeout_steps, self.n_static, self.n_dynamic = target_timeout_steps, n_static, n_dynamic
         self.lidar = Lidar(cfg.lidar_beams, cfg.lidar_range, cfg.lidar_sectors)
         a = self.lidar.angles[self.lidar.column_beam]  # beam angles in the scene's column order
-        self._col_conj2 = 2.0 * np.exp(-1j * a)  # Re(r 2 e^{-i a}) = 2 r . d for r = x + i y
+        self._col_dirs2 = 2.0 * np.stack([np.cos(a), np.sin(a)])  # (2, B) doubled beam directions
         self._col_angles = self.lidar.relative_angles[self.lidar.column_beam]
         self._dmax = 2.0 * math.sqrt(2.0) * cfg.arena_half_size
         self._layout = arena_layout(cfg)
@@ -243,7 +258,7 @@ class FormationEnv(gymnasium.Env):
 
     def robot_states(self) -> np.ndarray:
         """Robot states (N, 3) = (x, y, theta), world frame."""
-        return np.column_stack([self._pos, self._yaw])
+        return self._poses.copy()
 
     def neighbours(self) -> np.ndarray:
         """Ring neighbours (N, 2) = (i - 1, i + 1) mod N (Sec. 4.3)."""
@@ -347,11 +362,11 @@ class FormationEnv(gymnasium.Env):
         cfg, n = self.config, self._n
         a = np.asarray(action, dtype=np.float64).reshape(n, 2)
         a = np.minimum(np.maximum(a, self._a_low), self._a_high)
-        xs, ys, ths = self._pos[:, 0].tolist(), self._pos[:, 1].tolist(), self._yaw.tolist()
-        for i, (vi, wi) in enumerate(a.tolist()):
-            xs[i], ys[i], ths[i] = unicycle_step(xs[i], ys[i], ths[i], vi, wi, cfg.dt)
-        self._pos[:, 0], self._pos[:, 1], self._yaw[:] = xs, ys, ths
-        self._v_prev, self._w_prev = a[:, 0], a[:, 1]
+        poses = self._poses.tolist()
+        for i, (v, w) in enumerate(a.tolist()):
+            poses[i] = unicycle_step(*poses[i], v, w, cfg.dt)
+        self._poses[:] = poses
+        self._a_prev = a
         self._steps += 1
         self._target_steps += 1
         if len(self._dyn_pos):
@@ -368,23 +383,21 @@ class FormationEnv(gymnasium.Env):
         stuck = not collision and bool((self._still >= cfg.stuck_steps).any())
         reached = not (collision or stuck) and cdist < cfg.goal_tolerance
         # rewards (Sec. 4.4.1): the dense terms, or a sparse term replacing them
-        zero = np.zeros(n)
+        terms = {k: np.zeros(n) for k in _TERMS}
         if collision or stuck:
-            terms = {**dict.fromkeys(_TERMS, zero), "collision": zero + cfg.r_collision}
+            terms["collision"] += cfg.r_collision
+            rewards = terms["collision"].copy()
         elif reached:
-            terms = {**dict.fromkeys(_TERMS, zero), "goal": zero + cfg.r_goal}
+            terms["goal"] += cfg.r_goal
+            rewards = terms["goal"].copy()
         else:
             formation = np.where(err <= cfg.formation_band, 0.0, -cfg.formation_weight * err)
-            gap = np.maximum(cfg.obstacle_safe_distance - self._obs_dist, 0.0)
-            terms = {
-                "formation_1": formation[:, 0],
-                "formation_2": formation[:, 1],
-                "centroid": zero - cfg.centroid_weight * cdist,
-                "obstacle": gap * -cfg.obstacle_weight,
-                "goal": zero,
-                "collision": zero,
-            }
-        rewards = sum(terms.values())
+            obstacle = np.maximum(cfg.obstacle_safe_distance - self._obs_dist, 0.0)
+            obstacle *= -cfg.obstacle_weight
+            terms["formation_1"], terms["formation_2"] = formation[:, 0], formation[:, 1]
+            terms["centroid"] -= cfg.centroid_weight * cdist
+            terms["obstacle"] = obstacle
+            rewards = formation.sum(axis=1) + obstacle + terms["centroid"]
         # targets: goal reached or (test time) timed out -> the next target; a finite list may run out
         timeout = not (collision or stuck or reached) and 0 < self._timeout <= self._target_steps
         finished = False
@@ -402,11 +415,15 @@ class FormationEnv(gymnasium.Env):
         """Neighbour errors |d_ij - d_des| (N, 2) and d(centroid, goal); stores the formation error (mean
         over the ring edges (i, i + 1), Sec. 4.6.1) and each robot's nearest-robot centre distance."""
         pos = self._pos
-        diff = pos[:, None, :] - pos[None, :, :]
-        dist = np.hypot(diff[..., 0], diff[..., 1])
-        dist += self._eye_inf
-        self._min_robot_distance = dist.min(axis=1)
-        err = np.abs(np.hypot(self._rel_nb[..., 0], self._rel_nb[..., 1]) - self._d_des)
+        self._nb_dist = np.sqrt(self._nb_dist2)
+        if self._n == 3:  # the ring holds every pair
+            self._min_robot_distance = self._nb_dist.min(axis=1)
+        else:
+            diff = pos[:, None, :] - pos[None, :, :]
+            dist = np.sqrt((diff * diff).sum(axis=2))
+            dist += self._eye_inf
+            self._min_robot_distance = dist.min(axis=1)
+        err = np.abs(self._nb_dist - self._d_des)
         self._formation_error = float(err[:, 1].sum()) / self._n
         c = pos.sum(axis=0) / self._n
         self._cdist = math.hypot(c[0] - self._goal[0], c[1] - self._goal[1])
@@ -423,6 +440,8 @@ class FormationEnv(gymnasium.Env):
         self._n = n
         self._rows = np.arange(n)
         self._nb = np.column_stack([(self._rows - 1) % n, (self._rows + 1) % n])
+        self._a_scale = np.array([1.0 / cfg.v_max, 0.5 / cfg.w_max])  # v / v_max, (w + w_max) / (2 w_max)
+        self._a_offset = np.array([0.0, 0.5])
         self._a_low = np.tile([0.0, -cfg.w_max], (n, 1))
         self._a_high = np.tile([cfg.v_max, cfg.w_max], (n, 1))
         self._eye_inf = np.where(np.eye(n, dtype=bool), np.inf, 0.0)
@@ -472,10 +491,11 @@ class FormationEnv(gymnasium.Env):
         n_targets: int | None = None,
     ) -> None:
         n, cfg = self._n, self.config
-        self._pos = np.array(states[:, :2], dtype=np.float64)
-        self._yaw = _wrap(np.array(states[:, 2], dtype=np.float64))
+        self._poses = np.array(states, dtype=np.float64).reshape(n, 3)  # x, y, yaw; views below
+        self._poses[:, 2] = _wrap(self._poses[:, 2])
+        self._pos, self._yaw = self._poses[:, :2], self._poses[:, 2]
         self._d_des = float(d_des)
-        self._v_prev, self._w_prev = np.zeros(n), np.zeros(n)
+        self._a_prev = np.zeros((n, 2))
         self._steps = self._target_steps = self._goals = self._timeouts = self._targets_done = 0
         self._still = np.zeros(n, dtype=np.int64)
         self._last_rounded = np.round(self._pos, cfg.stuck_decimals)
@@ -515,18 +535,18 @@ class FormationEnv(gymnasium.Env):
     def _sense(self) -> None:
         """Move the scene's cylinders and robots, ray-cast all lidars, pick each robot's obstacle point."""
         cfg = self.config
-        self.scene.move(np.concatenate([self._dyn_pos, self._pos]))
-        self._rays, self._ranges, self._clearance = self.scene.sense_all(
-            np.column_stack([self._pos, self._yaw])
-        )
+        self.scene.move(np.concatenate([self._dyn_pos, self._pos]) if len(self._dyn_pos) else self._pos)
+        self._rays, self._ranges, self._clearance = self.scene.sense_all(self._poses)
         # the nearest lidar point > eps = 0.2 m from both neighbours' centres r_k (robot frame); beam d_b:
         # |t d_b - r_k| > eps <=> t (t - 2 r_k . d_b) + |r_k|^2 > eps^2
         rel = self._pos[self._nb] - self._pos[:, None, :]  # (N, 2, 2) world frame
-        local = rel.view(np.complex128) * np.exp(-1j * self._yaw)[:, None, None]  # (N, 2, 1) robot frame
+        local = rel.view(np.complex128) * np.exp(-1j * self._yaw)[:, None, None]  # (N, 2, 1): robot frame
         t = self._ranges[:, None, :]
-        lhs = t - (local * self._col_conj2).real  # (N, 2, B)
+        lhs = local.view(np.float64) @ self._col_dirs2  # (N, 2, B): 2 r_k . d_b
+        np.subtract(t, lhs, out=lhs)
         lhs *= t
-        lhs += (rel * rel).sum(axis=2, keepdims=True) - cfg.neighbour_exclusion**2
+        self._nb_dist2 = (rel * rel).sum(axis=2)
+        lhs += (self._nb_dist2 - cfg.neighbour_exclusion**2)[..., None]
         masked = np.where(lhs.min(axis=1) > 0.0, self._ranges, np.inf)
         k = masked.argmin(axis=1)
         dist = masked[self._rows, k]
@@ -539,12 +559,12 @@ class FormationEnv(gymnasium.Env):
         cfg = self.config
         obs = np.empty((self._n, STATE_DIM + cfg.lidar_sectors), dtype=np.float32)
         rel = np.concatenate([self._rel_nb, (self._goal - self._pos)[:, None, :]], axis=1)  # n1, n2, goal
-        obs[:, 2:8:2] = np.sqrt((rel * rel).sum(axis=2))
+        obs[:, 2:6:2] = self._nb_dist
+        obs[:, OBS_GOAL_DISTANCE] = np.hypot(rel[:, 2, 0], rel[:, 2, 1])
         obs[:, 3:8:2] = _wrap(np.arctan2(rel[..., 1], rel[..., 0]) - self._yaw[:, None])
         obs[:, OBS_OBSTACLE_DISTANCE] = self._obs_dist
         obs[:, OBS_OBSTACLE_ANGLE] = self._obs_angle
-        obs[:, OBS_V_PREV] = self._v_prev / cfg.v_max
-        obs[:, OBS_W_PREV] = (self._w_prev + cfg.w_max) / (2.0 * cfg.w_max)
+        obs[:, OBS_V_PREV : OBS_W_PREV + 1] = self._a_prev * self._a_scale + self._a_offset
         c = self._pos.sum(axis=0) / self._n
         obs[:, OBS_CENTROID_GOAL] = math.hypot(c[0] - self._goal[0], c[1] - self._goal[1])
         obs[:, OBS_D_DES] = self._d_des
@@ -567,7 +587,7 @@ class FormationEnv(gymnasium.Env):
             "sparse": collision or stuck or reached,
             "goal_reached": reached,
             "collision": collision,
-            "collided": self._collided.copy(),
+            "collided": self._collided,  # fresh arrays every step: no copies needed
             "stuck": stuck,
             "cost": 1.0 if collision else 0.0,
             "timeout": timeout,
@@ -575,7 +595,7 @@ class FormationEnv(gymnasium.Env):
             "goals": self._goals,
             "formation_error": self._formation_error,
             "centroid_goal_distance": self._cdist,
-            "clearance": self._clearance.copy(),
-            "min_robot_distance": self._min_robot_distance.copy(),
+            "clearance": self._clearance,
+            "min_robot_distance": self._min_robot_distance,
             "path_complete": False,
         }
