@@ -275,6 +275,12 @@ def test_stuck_after_30_steps_without_moving():
     assert reward == -7000.0
 
 
+def test_stuck_rule_can_be_switched_off():
+    env = FormationEnv(config=FormationConfig(stuck_steps=0))
+    placed([[0, 0, 0], [1, 0, 0], [0, 1, 0]], env=env)
+    assert not any(env.step(zeros(env))[2] for _ in range(40))
+
+
 def test_moving_robots_are_not_stuck():
     env, _ = placed([[-2, 0, 0], [-2, 1, 0], [-2, -1, 0]])
     act = np.array([[0.5, 0.0]] * 3, dtype=np.float32)

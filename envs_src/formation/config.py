@@ -79,7 +79,9 @@ class FormationConfig:
     goal_clearance: float = _c(
         0.5, "goals keep 0.5 m from obstacle surfaces so the centroid target lies in free space"
     )
-    stuck_steps: int = _c(30, "stuck = a robot's position unchanged for 30 consecutive steps (code)")
+    stuck_steps: int = _c(
+        30, "stuck: position unchanged for 30 steps in a row (code; turning in place counts); 0 = off"
+    )
     stuck_decimals: int = _c(2, "positions compared after rounding to 2 decimals (code)")
     max_episode_steps: int = _c(1500, "MAX_STEPS = 1500 in training (authors' main.py)")
     target_timeout_steps: int = _c(200, "at test time a target times out after 200 steps (Table 4.6 note)")

@@ -174,7 +174,8 @@ class TeamScene(Scene):
         ranges *= self._range  # exactly the range without a hit, as Scene.sense
         pooled = np.minimum.reduce(ranges.reshape(-1, self.lidar.per_sector, self.lidar.n_sectors), axis=1)
         t, d = self._bt, self._bd  # clearance: as Scene.last_clearance, per robot
-        np.clip(self._bproj, 0.0, 1.0, out=t)
+        np.maximum(self._bproj, 0.0, out=t)
+        np.minimum(t, 1.0, out=t)
         np.add(t, self._bm2p, out=d)
         d *= t
         d *= self._ee
@@ -372,7 +373,7 @@ class FormationEnv(gymnasium.Env):
         if len(self._dyn_pos):
             bounce(self._dyn_pos, self._dyn_vel, cfg.dt, cfg.arena_half_size - self._layout.dyn_circles[:, 2])
         self._sense()
-        rounded = np.round(self._pos, cfg.stuck_decimals)
+        rounded = self._pos.round(cfg.stuck_decimals)
         self._still = np.where((rounded == self._last_rounded).all(axis=1), self._still + 1, 0)
         self._last_rounded = rounded
         err, cdist = self._measure()
@@ -380,7 +381,7 @@ class FormationEnv(gymnasium.Env):
             self._min_robot_distance < cfg.robot_collision_distance
         )
         collision = bool(self._collided.any())
-        stuck = not collision and bool((self._still >= cfg.stuck_steps).any())
+        stuck = not collision and cfg.stuck_steps > 0 and bool((self._still >= cfg.stuck_steps).any())
         reached = not (collision or stuck) and cdist < cfg.goal_tolerance
         # rewards (Sec. 4.4.1): the dense terms, or a sparse term replacing them
         terms = {k: np.zeros(n) for k in _TERMS}
