@@ -21,7 +21,7 @@ from envs_src.formation import (
     spath_targets,
     start_config,
 )
-from envs_src.nav2d.geometry import reference_scan
+from envs_src.nav2d.geometry import reference_scan, surface_distances
 
 R = 0.105  # robot radius
 FAR_GOAL = (-3.0, 3.0)
@@ -160,6 +160,28 @@ def test_lidar_reads_known_distances_to_wall_cylinder_and_other_robot():
         5.0,
     )
     np.testing.assert_allclose(scan[0], ref, atol=1e-4)
+
+
+@pytest.mark.parametrize("scenario", ["mixed", "dynamic"])
+def test_batched_lidar_and_clearance_match_the_plain_formulas_while_moving(scenario):
+    env = FormationEnv(n_robots=5, scenario=scenario)
+    env.reset(seed=5)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        env.step(rng.uniform([0, -0.75], [0.3, 0.75], size=(5, 2)).astype(np.float32))
+    g, st, scans = env.obstacle_geometry(), env.robot_states(), env.lidar_scans()
+    seg = g["segments"]
+    for i in range(5):
+        others = np.column_stack([np.delete(st[:, :2], i, axis=0), np.full(4, R)])
+        circ = np.concatenate([g["circles"], others])
+        ref = reference_scan(
+            *st[i], env.lidar.angles, circ[:, :2], circ[:, 2], seg[:, :2], seg[:, 2:] - seg[:, :2], 5.0
+        )
+        np.testing.assert_allclose(scans[i], ref, atol=1e-4)
+        clear = surface_distances(
+            st[i : i + 1, :2], g["circles"][:, :2], g["circles"][:, 2], seg[:, :2], seg[:, 2:] - seg[:, :2]
+        )
+        assert env.clearances()[i] == pytest.approx(clear[0], abs=1e-9)
 
 
 def test_lidar_is_in_the_robot_frame():
