@@ -341,12 +341,12 @@ def test_target_timeouts_and_the_end_of_a_target_list():
             assert not (term or trunc or info["timeout"])
         else:
             assert info["timeout"] and info["timeouts"] == k // 5
-    assert trunc and not term and info["path_complete"] and info["goals"] == 0
+    assert trunc and not term and info["path_done"] and info["goals"] == 0 and info["n_targets"] == 3
     # reaching the last target terminates
     tri = np.array([[0.0, 0.0, 0], [1.0, 0.0, 0], [0.5, 0.8, 0]])
     env, _ = placed(tri, goal=tuple(tri[:, :2].mean(axis=0)), n_targets=1)
     _, reward, term, trunc, info = env.step(zeros(env))
-    assert term and not trunc and info["goal_reached"] and info["path_complete"] and reward == 300.0
+    assert term and not trunc and info["goal_reached"] and info["path_done"] and reward == 300.0
 
 
 def test_training_mode_truncates_at_max_steps():

@@ -31,7 +31,13 @@ Episodes end (terminated) on a collision (centre-to-surface clearance < 0.15 m o
 are truncated after ``max_steps``.  With ``target_timeout_steps`` (test time, 200) a target not reached in
 that many steps counts in ``info["timeouts"]`` and the next target is issued.  With a finite target list
 (``n_targets``, the S-paths, the start configurations, ``options["goals"]``) the episode ends after the
-last target: terminated when it is reached, truncated when it times out.
+last target: terminated when it is reached, truncated when it times out (``info["path_done"]``;
+``info["n_targets"]`` is the list's length, 0 = unlimited).
+
+Other ``info`` keys: ``goal_reached``, ``collision``, ``collided`` (N,), ``stuck``, ``cost`` (1.0 on a
+collision), ``timeout`` (this step), ``goals``, ``formation_error`` (mean over the ring edges of
+|d_ij - d_des|, Sec. 4.6.1), ``centroid_goal_distance`` (to the target this step's reward used),
+``clearance`` (N,) and ``min_robot_distance`` (N,) in metres.
 
 Reset options (each applies to that episode only): ``scenario``, ``n_robots`` (the spaces are rebuilt),
 ``d_des``, ``states`` (N, 3), ``goal`` (first target, then random), ``goals`` (the finite target list),
@@ -409,7 +415,7 @@ class FormationEnv(gymnasium.Env):
         terminated = collision or stuck or (finished and reached)
         truncated = not terminated and (finished or self._steps >= self._limit)
         info = self._info(rewards, terms, reached, collision, stuck, timeout)
-        info["path_complete"] = finished
+        info["path_done"] = finished
         return self._observe(), float(rewards.sum()) / n, terminated, truncated, info
 
     def _measure(self) -> tuple[np.ndarray, float]:
@@ -598,5 +604,6 @@ class FormationEnv(gymnasium.Env):
             "centroid_goal_distance": self._cdist,
             "clearance": self._clearance,
             "min_robot_distance": self._min_robot_distance,
-            "path_complete": False,
+            "path_done": False,
+            "n_targets": self._n_total or 0,
         }
