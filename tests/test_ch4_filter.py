@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from chapters.ch4_formation.dmpc import DMPCConfig, DMPCController
-from chapters.ch4_formation.safety_filter import EXP_RATE_THESIS, FilterConfig, FormationFilter
+from chapters.ch4_formation.safety_filter import D_CODE, EXP_RATE_THESIS, FilterConfig, FormationFilter
 from chapters.common.mpc import MPCSolver, rk4_function
 from envs_src.unicycle import unicycle_step
 
@@ -22,13 +22,15 @@ def step(state: np.ndarray, action: np.ndarray) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def filt() -> FormationFilter:
-    return FormationFilter(FilterConfig())
+    return FormationFilter(FilterConfig(jit=False))
 
 
 @pytest.fixture(scope="module")
 def tight() -> dict[str, MPCSolver]:
     """The filter's OCP, solved to 1e-9 with both solvers."""
-    return {s: MPCSolver(FilterConfig(solver=s, tol=1e-9).mpc_config()) for s in ("ipopt", "fatrop")}
+    return {
+        s: MPCSolver(FilterConfig(jit=False, solver=s, tol=1e-9).mpc_config()) for s in ("ipopt", "fatrop")
+    }
 
 
 def drive(filt: FormationFilter, x0, point, rl=(1.0, 0.0), steps: int = 60) -> tuple[np.ndarray, int]:
@@ -63,7 +65,7 @@ def test_slows_down_before_a_point_ahead(filt: FormationFilter) -> None:
     filt.reset()
     far, _ = filt(state, rl, np.array([[2.5, 0.0]]), FAR_NEIGHBOURS[None])
     assert far[0, 0] > 0.999
-    assert near[0, 0] < 0.97  # measured 0.95
+    assert near[0, 0] < 0.9  # measured 0.70
 
 
 @pytest.mark.parametrize(
@@ -78,16 +80,44 @@ def test_closed_loop_never_reaches_the_collision_distance(filt: FormationFilter,
     assert dist[0] - dist.min() > 0.1  # it did drive toward the point before stopping
 
 
-def test_raw_distances_of_the_code_let_the_robot_inside_the_collision_distance() -> None:
+def test_code_distances_and_weights_let_the_robot_inside_the_collision_distance() -> None:
     """Why `to_collision_boundary` is on: the code's centre distances stop the robot 0.104 m short."""
-    xs, _ = drive(FormationFilter(FilterConfig(to_collision_boundary=False)), (0.0, 0.0, 0.0), (0.5, 0.0))
-    assert np.hypot(xs[:, 0] - 0.5, xs[:, 1]).min() < COLLISION
+    code = FormationFilter(FilterConfig(jit=False, d=D_CODE, to_collision_boundary=False))
+    xs, _ = drive(code, (0.0, 0.0, 0.0), (0.5, 0.0))
+    assert 0.09 < np.hypot(xs[:, 0] - 0.5, xs[:, 1]).min() < COLLISION
 
 
-def test_thesis_rate_is_too_flat_to_stop_the_robot() -> None:
-    """Eq. (4.2a)'s 1/e^dist (rate 1) barely varies over the robot's scale: it drives through the point."""
-    xs, _ = drive(FormationFilter(FilterConfig(exp_rate=EXP_RATE_THESIS)), (0.0, 0.0, 0.0), (0.5, 0.0))
+def test_d_above_r0_keeps_a_steering_robot_out_of_the_collision_band(filt: FormationFilter) -> None:
+    """Why D > R0 (thesis order, not the code's D = 4 < R0 = 10): an RL policy steering at a target behind a
+    disc; with the code's D the filter trades a dip into the collision band for tracking."""
+    centre, radius, target = np.array([1.0, 0.05]), 0.3, np.array([2.5, 0.0])
+
+    def min_clearance(f: FormationFilter) -> float:
+        f.reset()
+        x, clear = np.array([0.0, 0.0, -0.6]), []
+        for _ in range(100):
+            rel = x[:2] - centre
+            point = centre + rel / np.hypot(*rel) * radius  # the nearest surface point, as the lidar sees it
+            err = np.arctan2(*(target - x[:2])[::-1]) - x[2]
+            rl = (1.0, np.clip(1.5 * np.arctan2(np.sin(err), np.cos(err)), -0.75, 0.75))
+            a, _ = f(x[None], np.array([rl]), point[None], FAR_NEIGHBOURS[None])
+            x = step(x, a[0])
+            clear.append(np.hypot(*(x[:2] - centre)) - radius)
+        return min(clear)
+
+    assert min_clearance(FormationFilter(FilterConfig(jit=False, d=D_CODE))) < COLLISION  # measured 0.02
+    assert min_clearance(filt) > COLLISION + 0.1  # measured 0.37
+
+
+def test_thesis_rate_is_too_flat() -> None:
+    """Eq. (4.2a)'s 1/e^dist (rate 1) barely varies over the robot's scale: with the code's D the robot drives
+    through the point; with D = 40 the filter already brakes for a point 2 m away."""
+    weak = FormationFilter(FilterConfig(jit=False, exp_rate=EXP_RATE_THESIS, d=D_CODE))
+    xs, _ = drive(weak, (0.0, 0.0, 0.0), (0.5, 0.0))
     assert np.hypot(xs[:, 0] - 0.5, xs[:, 1]).min() < COLLISION
+    strong = FormationFilter(FilterConfig(jit=False, exp_rate=EXP_RATE_THESIS))
+    a, _ = strong(np.zeros((1, 3)), np.array([[1.0, 0.0]]), np.array([[2.0, 0.0]]), FAR_NEIGHBOURS[None])
+    assert a[0, 0] < 0.9  # measured 0.77 (rate 10: 0.9996)
 
 
 def test_two_robots_head_on_stay_apart(filt: FormationFilter) -> None:
@@ -109,10 +139,11 @@ def test_two_robots_head_on_stay_apart(filt: FormationFilter) -> None:
 
 # ---------------------------------------------------------------- the OCP itself
 def test_solution_satisfies_dynamics_and_bounds_and_solvers_agree(tight: dict[str, MPCSolver]) -> None:
-    cfg = FilterConfig()
-    # at the arena wall, facing it: the x <= 4.65 box caps v_0 at 0.5 m/s; obstacle and a neighbour nearby
-    state = np.array([4.6, 0.0, 0.0])
-    pts = np.array([[4.3, 0.35], [4.2, -0.4], [3.0, 0.0]])
+    cfg = FilterConfig(jit=False)
+    wall = cfg.arena_half - cfg.wall_margin  # 4.4 m: the state box
+    # near the box edge, facing it: x <= 4.4 caps v_0 at 0.5 m/s; obstacle and a neighbour nearby
+    state = np.array([wall - 0.05, 0.0, 0.0])
+    pts = np.array([[wall - 0.3, 0.35], [wall - 0.4, -0.4], [wall - 1.6, 0.0]])
     sols = {}
     for name, solver in tight.items():
         solver.reset()
@@ -129,8 +160,8 @@ def test_solution_satisfies_dynamics_and_bounds_and_solvers_agree(tight: dict[st
         v, w, tol = sol.controls[:, 0], sol.controls[:, 1], 1e-6
         assert v.min() >= -tol and v.max() <= cfg.v_max + tol
         assert np.abs(w).max() <= cfg.w_max + tol
-        assert np.abs(sol.states[:, :2]).max() <= 4.65 + tol
-        assert sol.states[:, 0].max() > 4.65 - 1e-4  # the box is active
+        assert np.abs(sol.states[:, :2]).max() <= wall + tol
+        assert sol.states[:, 0].max() > wall - 1e-4  # the box is active
         assert sol.action[0] < 0.55  # and caps the first step (0.5 m/s straight, a bit more on the arc)
     a, b = sols["ipopt"].cost, sols["fatrop"].cost
     assert abs(a - b) <= 1e-5 * abs(a)
@@ -138,7 +169,7 @@ def test_solution_satisfies_dynamics_and_bounds_and_solvers_agree(tight: dict[st
 
 
 def test_failure_falls_back_to_stop_and_is_counted() -> None:
-    filt = FormationFilter(FilterConfig(max_iter=1))
+    filt = FormationFilter(FilterConfig(jit=False, max_iter=1))
     states = np.array([[0.0, 0.0, 0.0], [2.0, 2.0, 1.0]])
     a, stats = filt(
         states,
@@ -160,7 +191,7 @@ def test_failure_falls_back_to_stop_and_is_counted() -> None:
 
 def test_one_shared_solver_matches_one_solver_per_robot(filt: FormationFilter) -> None:
     """Per-robot warm starts swapped into one compiled solver give what separate solvers give."""
-    solo = [FormationFilter(FilterConfig()) for _ in range(3)]
+    solo = [FormationFilter(FilterConfig(jit=False)) for _ in range(3)]
     filt.reset()
     s = np.array([[-1.0, 0.1, 0.0], [1.0, 0.0, np.pi], [0.0, 1.2, -np.pi / 2]])
     rl = np.array([[1.0, 0.1], [0.9, 0.0], [0.8, -0.1]])
@@ -185,7 +216,7 @@ def test_one_shared_solver_matches_one_solver_per_robot(filt: FormationFilter) -
 
 # ---------------------------------------------------------------- DMPC baseline
 def test_dmpc_moves_the_centroid_to_the_goal_keeping_the_formation() -> None:
-    ctl = DMPCController(DMPCConfig())
+    ctl = DMPCController(DMPCConfig(jit=False))
     d_des, goal = 1.0, np.array([1.0, 0.5])
     ang = np.deg2rad([90.0, 210.0, 330.0])
     s = np.column_stack(
@@ -216,7 +247,7 @@ def test_dmpc_ocp_solvers_agree() -> None:
     pts, keep = np.array([[0.5, 0.4], [1.0, 1.0], [-0.8, 0.2]]), np.array([[1.0, 1.0], [-0.8, 0.2]])
     costs = []
     for name in ("ipopt", "fatrop"):
-        cfg = DMPCConfig(solver=name, tol=1e-9)
+        cfg = DMPCConfig(jit=False, solver=name, tol=1e-9)
         sol = MPCSolver(cfg.mpc_config()).solve(
             (0.0, 0.0, 0.5),
             (2.0, 1.5),

@@ -29,6 +29,14 @@ EXP_RATE_CODE = 10.0
 EXP_RATE_THESIS = 1.0
 V_MAX_THESIS = 1.0  # Sec. 4.6 (followed, reference sheet)
 V_MAX_CODE = 0.75  # the authors' code
+#: D of Eq. (4.2a). The code's W gives D = 4 < R0 = 10, against the thesis's "D has the highest weight". The
+#: order matters: when the plan can turn away after its first interval, only node 1 weighs against the
+#: tracking cost, and D e^{-2 rate c} = R0 v^2 puts the break-even clearance at
+#: c = ln(D / (R0 v^2)) / (2 rate) beyond the offset: -0.046 m (inside the collision distance) for the code
+#: at v = 1, +0.069 m for D = 40. Measured on the bench trace (obstacle-blind RL stand-in, 20 episodes):
+#: D = 4 collides in 9, D = 40 in none.
+D_THESIS_ORDER = 40.0
+D_CODE = 4.0
 
 
 class FilterConfig(StrictModel):
@@ -39,10 +47,13 @@ class FilterConfig(StrictModel):
     control_period_s: float = Field(0.05, gt=0)  # 20 Hz environment: shift of the warm start
     v_max: float = Field(V_MAX_THESIS, gt=0)  # Sec. 4.6: 1.0 m/s (code: V_MAX_CODE = 0.75)
     w_max: float = Field(0.75, gt=0)  # rad/s, thesis and code
-    arena_half: float | None = Field(4.65, gt=0)  # x, y in [-4.65, 4.65] (code); None = no state box
+    arena_half: float | None = Field(4.65, gt=0)  # walls at +-4.65 m, the code's x, y bounds; None = no box
+    # the box is the walls minus this: the code's box (margin 0) lets a robot's centre reach the wall, inside
+    # the 0.15 m collision distance (measured: robots slid along the wall at clearance 0)
+    wall_margin: float = Field(0.25, ge=0)
     r0: float = Field(10.0, ge=0)  # R0 = 10 I (code W_0), tracking of the RL action at k = 0
     r: float = Field(1e-3, ge=0)  # R = 1e-3 I (code W) on a_1 .. a_{N-1}
-    d: float = Field(4.0, ge=0)  # D = 4 (code W, W_e) on each squared exponential residual, every node
+    d: float = Field(D_THESIS_ORDER, ge=0)  # D > R0 as the thesis orders them (code: D_CODE), every node
     exp_rate: float = Field(EXP_RATE_CODE, ge=0)  # code 10 (thesis: EXP_RATE_THESIS, see its comment)
     # distances measured to the collision boundary, not to the point: the weights above stop a robot driving
     # at 1 m/s straight at a point 0.104 m short of it (measured), inside the 0.15 m collision distance;
@@ -53,9 +64,14 @@ class FilterConfig(StrictModel):
         0.105, ge=0
     )  # lidar sees a neighbour's hull, ~0.105 m (TB3) off its centre
     solver: Literal["fatrop", "ipopt"] = "fatrop"
-    jit: bool = False  # compile the NLP with gcc at build (seconds) for faster solves
+    jit: bool = True  # compile the NLP with gcc once per build (~4 s): ~25 % faster solves (bench)
     max_iter: int = Field(100, ge=1)  # plenty: warm-started solves take 5-15 iterations
-    tol: float = Field(1e-6, gt=0)  # the core's default
+    # interior point: an RL action on a bound comes back 5e-4 inside it at 1e-5 (2e-3 at 1e-4); the core's
+    # 1e-6 costs 2 more iterations per solve (bench)
+    tol: float = Field(1e-5, gt=0)
+    # FATROP: push warm-started variables only 1e-6 off their bounds (default 1e-2), as the core does for
+    # IPOPT's warm start: v sits on a bound whenever the filter stops a robot; ~15 % fewer iterations (bench)
+    bound_push: float = Field(1e-6, gt=0)
     solver_options: dict[str, Any] = Field(default_factory=dict)  # extra IPOPT / FATROP options
 
     def offsets(self) -> tuple[float, float, float]:
@@ -67,7 +83,8 @@ class FilterConfig(StrictModel):
 
     def mpc_config(self) -> MPCConfig:
         """The core OCP of Eq. (4.2): tracking on, no goal term (q = q_e = 0), exponential terms, K = 3."""
-        box = None if self.arena_half is None else (-self.arena_half, self.arena_half)
+        half = None if self.arena_half is None else self.arena_half - self.wall_margin
+        box = None if half is None else (-half, half)
         return MPCConfig(
             horizon_steps=self.horizon_steps,
             horizon_s=self.horizon_s,
@@ -94,8 +111,15 @@ class FilterConfig(StrictModel):
             tol=self.tol,
             detour=False,  # no goal line: the stall-trap guess of the core does not apply
             fallback="stop",  # the code returns u = (0, 0) on a failed solve
-            solver_options=self.solver_options,
+            solver_options=self._solver_options(),
         )
+
+    def _solver_options(self) -> dict[str, Any]:
+        """FATROP's bound push (the core sets IPOPT's warm-start push), then the user's extra options."""
+        push = (
+            {"bound_push": self.bound_push, "bound_frac": self.bound_push} if self.solver == "fatrop" else {}
+        )
+        return {**push, **self.solver_options}
 
 
 class RobotWarmStarts:
