@@ -55,16 +55,14 @@ class FilterConfig(StrictModel):
     r: float = Field(1e-3, ge=0)  # R = 1e-3 I (code W) on a_1 .. a_{N-1}
     d: float = Field(D_THESIS_ORDER, ge=0)  # D > R0 as the thesis orders them (code: D_CODE), every node
     exp_rate: float = Field(EXP_RATE_CODE, ge=0)  # code 10 (thesis: EXP_RATE_THESIS, see its comment)
-    # distances measured to the collision boundary, not to the point: the weights above stop a robot driving
-    # at 1 m/s straight at a point 0.104 m short of it (measured), inside the 0.15 m collision distance;
-    # subtracting the offsets moves that stop 0.10 m outside the boundary. False: the code's raw distances.
+    # distances measured to the collision boundary, not to the point: with the code's weights a robot driving
+    # at 1 m/s straight at a point stops 0.104 m short of it (measured), inside the 0.15 m collision distance;
+    # the offsets move that stop 0.10 m outside the boundary. False: the code's raw centre distances.
     to_collision_boundary: bool = True
     collision_distance: float = Field(0.15, ge=0)  # collision when a lidar reading < 0.15 m (reference sheet)
-    neighbour_radius: float = Field(
-        0.105, ge=0
-    )  # lidar sees a neighbour's hull, ~0.105 m (TB3) off its centre
+    neighbour_radius: float = Field(0.105, ge=0)  # the lidar sees a neighbour's hull, 0.105 m (TB3) out
     solver: Literal["fatrop", "ipopt"] = "fatrop"
-    jit: bool = True  # compile the NLP with gcc once per build (~4 s): ~25 % faster solves (bench)
+    jit: bool = True  # compile the NLP with gcc once per build (~6 s): ~35 % faster solves (bench)
     max_iter: int = Field(100, ge=1)  # plenty: warm-started solves take 5-15 iterations
     # interior point: an RL action on a bound comes back 5e-4 inside it at 1e-5 (2e-3 at 1e-4); the core's
     # 1e-6 costs 2 more iterations per solve (bench)
