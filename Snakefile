@@ -11,5 +11,6 @@ configfile: os.path.join(workflow.basedir, "workflow", "config.yaml")
 include: "workflow/rules/common.smk"
 include: "workflow/rules/ch6.smk"
 include: "workflow/rules/ch3.smk"
+include: "workflow/rules/ch4.smk"
 include: "workflow/rules/ch5.smk"
 include: "workflow/rules/report.smk"

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import gymnasium as gym
 import pytest
 import torch
@@ -29,3 +34,27 @@ def tiny_budget() -> Budget:
         checkpoint_every=100,
         buffer_size=5000,
     )
+
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def snakemake(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    """Run the package's Snakefile in `cwd` (the working directory of the artefacts)."""
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    cmd = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile"), "-d", str(cwd), *args]
+    return subprocess.run(cmd, capture_output=True, text=True, env=env)
+
+
+@pytest.fixture(scope="session")
+def smoke_workdir(tmp_path_factory) -> Path:
+    """One working directory for every smoke build of the session: each chapter's tests build their
+    targets into it, and the reproduction report then finds (and reuses) them instead of retraining."""
+    return tmp_path_factory.mktemp("smoke")
+
+
+def build_smoke(workdir: Path, *targets: str) -> Path:
+    """Build `targets` at budget=smoke in `workdir`, keeping what is built; fail with the log tail."""
+    proc = snakemake(*targets, "--config", "budget=smoke", "-c2", cwd=workdir)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return workdir

@@ -3,26 +3,19 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 import yaml
+from conftest import build_smoke
+from conftest import snakemake as _snakemake
 
 from chapters.ch3_mpc_guidance.variants import run_name
 
 REPO = Path(__file__).resolve().parents[1]
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile")]
 CFG = yaml.safe_load((REPO / "workflow" / "config.yaml").read_text())["chapters"]["ch3"]
 TARGETS = ("figures/fig3_5a.pdf", "figures/fig3_5b.pdf", "figures/fig3_5c.pdf", "tables/table3_3.md")
-
-
-def _snakemake(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    return subprocess.run([*SNAKEMAKE, "-d", str(cwd), *args], capture_output=True, text=True, env=env)
 
 
 def _runs(prefix: str, budget: str) -> set[tuple[str, str, int]]:
@@ -40,12 +33,9 @@ def _runs(prefix: str, budget: str) -> set[tuple[str, str, int]]:
 
 
 @pytest.fixture(scope="module")
-def smoke_dir(tmp_path_factory) -> Path:
-    """One smoke build of every chapter-3 target (the `ch3` rule), shared by the tests of this module."""
-    work = tmp_path_factory.mktemp("ch3smoke")
-    proc = _snakemake("ch3", "--config", "budget=smoke", "-c2", cwd=work)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    return work
+def smoke_dir(smoke_workdir: Path) -> Path:
+    """Every chapter-3 target (the `ch3` rule) at smoke, in the session's shared smoke directory."""
+    return build_smoke(smoke_workdir, "ch3")
 
 
 @pytest.mark.slow

@@ -3,23 +3,16 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 import yaml
+from conftest import build_smoke
+from conftest import snakemake as _snakemake
 
 REPO = Path(__file__).resolve().parents[1]
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile")]
 CFG = yaml.safe_load((REPO / "workflow" / "config.yaml").read_text())["chapters"]["ch5"]
-
-
-def _snakemake(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    return subprocess.run([*SNAKEMAKE, "-d", str(cwd), *args], capture_output=True, text=True, env=env)
 
 
 def _runs(budget: str) -> set[tuple[str, str, int]]:
@@ -34,12 +27,9 @@ def _runs(budget: str) -> set[tuple[str, str, int]]:
 
 
 @pytest.fixture(scope="module")
-def smoke_dir(tmp_path_factory) -> Path:
-    """One smoke build of every chapter-5 target (the `ch5` rule)."""
-    work = tmp_path_factory.mktemp("ch5_smoke")
-    proc = _snakemake("ch5", "--config", "budget=smoke", "-c2", cwd=work)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    return work
+def smoke_dir(smoke_workdir: Path) -> Path:
+    """Every chapter-5 target (the `ch5` rule) at smoke, in the session's shared smoke directory."""
+    return build_smoke(smoke_workdir, "ch5")
 
 
 @pytest.mark.slow

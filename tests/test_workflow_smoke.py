@@ -4,35 +4,26 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from conftest import build_smoke
+from conftest import snakemake as _snakemake
 
 from chapters.ch6_regulator.variants import run_name
 
 REPO = Path(__file__).resolve().parents[1]
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile")]
 CFG = yaml.safe_load((REPO / "workflow" / "config.yaml").read_text())["chapters"]["ch6"]
 VERDICTS = {"holds", "partly", "does not hold", "not built", "undetermined"}
 
 
-def _snakemake(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    return subprocess.run([*SNAKEMAKE, "-d", str(cwd), *args], capture_output=True, text=True, env=env)
-
-
 @pytest.fixture(scope="module")
-def smoke_dir(tmp_path_factory) -> Path:
-    """One smoke build of every chapter-6 target (the `ch6` rule), shared by the tests of this module."""
-    work = tmp_path_factory.mktemp("smoke")
-    proc = _snakemake("ch6", "--config", "budget=smoke", "-c2", cwd=work)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    return work
+def smoke_dir(smoke_workdir: Path) -> Path:
+    """Every chapter-6 target (the `ch6` rule) at smoke, in the session's shared smoke directory."""
+    return build_smoke(smoke_workdir, "ch6")
 
 
 @pytest.mark.slow
@@ -128,14 +119,15 @@ def test_smoke_aggregate_has_one_row_per_run_and_logged_step(smoke_dir: Path) ->
 
 @pytest.mark.slow
 def test_reproduction_report_builds_from_the_smoke_artefacts(smoke_dir: Path) -> None:
-    proc = _snakemake("reports/reproduction.md", "--config", "budget=smoke", "-c1", cwd=smoke_dir)
+    proc = _snakemake("reports/reproduction.md", "--config", "budget=smoke", "-c2", cwd=smoke_dir)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     text = (smoke_dir / "reports" / "reproduction.md").read_text()
     assert "| ch6 | `figures/fig6_4.pdf` | yes | smoke |" in text
     assert "| ch5 | `figures/fig5_3.pdf` | yes | smoke |" in text
     assert "| ch3 | `tables/table3_3.md` | yes | smoke |" in text
-    assert "| ch4 | `figures/fig4_5.pdf` | no | — |" in text  # listed, not yet in the workflow
-    assert text.index("## Chapter 3") < text.index("## Chapter 5") < text.index("## Chapter 6")
+    assert "| ch4 | `tables/table4_8.md` | yes | smoke |" in text
+    order = [text.index(f"## Chapter {n}") for n in (3, 4, 5, 6)]
+    assert order == sorted(order)
     claims = [line for line in text.splitlines() if line.startswith("- **")]
     assert len(claims) >= 10 and all(line.split("**")[1] in VERDICTS for line in claims)
     assert "thesis: 23 of 25" in text  # Table 6.1's thesis cells with positive return improvement

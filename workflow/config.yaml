@@ -172,3 +172,63 @@ chapters:
       table5_failures:                   # not in the thesis: solver failures per 1,000 steps (runs of fig5_3)
         methods: [mpc_tuned, ours]
         tasks: [a, b, c]
+  ch4:
+    method_config: chapters/ch4_formation/configs/ch4.yaml
+    env_version: v0                      # the Formation*-v0 scenarios (envs_src/formation)
+    train_gpus: 0                        # small networks and a CPU-bound MPC filter: a GPU brings little here
+    budgets:                             # per training stage (Sec. 4.6.2: two stages); one CSV row per episode
+      smoke:                             # CI: every method x stage x suite end to end in a few minutes
+        total_timesteps: 300
+        seeds: [0]
+        learning_starts: 200             # 100 updates per run: every code path, little CPU
+        log_every: 50
+        eval_every: 300
+        eval_episodes: 1
+        checkpoint_every: 300
+        max_episode_steps: 100           # three episodes per stage, so the curves have points
+        buffer_size: 10000
+      quick:                             # a 2-core laptop: fig4_5 (2 methods x 2 stages) in about an hour
+        total_timesteps: 20000
+        seeds: [0]
+        learning_starts: 2000            # the authors' REPLAY_INITIAL
+        log_every: 500
+        eval_every: 5000
+        eval_episodes: 1
+        checkpoint_every: 5000
+        max_episode_steps: 500           # 25 s episodes (thesis 1,500 steps) so 20k steps hold >= 40 resets
+        buffer_size: 100000
+      paper:                             # thesis Sec. 4.6.2: 4,000 episodes per stage, 1,500 steps each, 3 seeds
+        total_timesteps: 6000000         # the cap 4,000 x 1,500; episodes usually end earlier
+        total_episodes: 4000
+        seeds: [0, 1, 2]
+        learning_starts: 2000            # the authors' REPLAY_INITIAL
+        log_every: 5000
+        eval_every: 100000
+        eval_episodes: 1
+        checkpoint_every: 100000
+        max_episode_steps: 1500          # the authors' MAX_STEPS
+    figures:                             # tasks: training stages (figures) or test suites (tables)
+      fig4_5:                            # Sec. 4.6.1: ATT vs ATT_MPC in the empty and the cylinder arena
+        methods: [ours, att]
+        tasks: [stage1, stage2]
+      fig4_6:                            # Sec. 4.6.3: the penalty for deviating from the MPC-safe action
+        methods: [ours]
+        tasks: [stage1, stage2]
+      table4_1:                          # Sec. 4.6.2.1 without obstacles
+        methods: [ours, masac, maddpg, dmpc, ours_nompc, masac_mpc, maddpg_mpc]
+        tasks: [goal_empty]
+      table4_2:                          # Sec. 4.6.2.1 with obstacles
+        methods: [ours, masac, maddpg, dmpc, ours_nompc, masac_mpc, maddpg_mpc]
+        tasks: [goal_cylinders]
+      table4_3:                          # Sec. 4.6.2.1: 4-8 mixed static, 3-4 dynamic obstacles, ours only
+        methods: [ours]
+        tasks: [obstacles]
+      table4_4:                          # Sec. 4.6.2.2: eight S-shaped paths x 15 starts
+        methods: [ours, masac, maddpg, dmpc, ours_nompc, masac_mpc, maddpg_mpc]
+        tasks: [spath]
+      table4_5:                          # Sec. 4.6.5 in simulation: the five start configurations, ours vs MASAC
+        methods: [ours, masac]
+        tasks: [configs]
+      table4_8:                          # Sec. 4.6.6: the 3-robot policy with 3..8 robots
+        methods: [ours]
+        tasks: [teams]

@@ -27,6 +27,9 @@ class Budget(StrictModel):
         default=None, description="cap on episode length; only smoke uses it, so short runs finish episodes"
     )
     buffer_size: int | None = Field(default=None, description="replay buffer cap (None: the method's own)")
+    total_episodes: int | None = Field(
+        default=None, gt=0, description="episodic protocols: also stop after this many episodes"
+    )
     task_overrides: dict[str, dict[str, Any]] = Field(
         default_factory=dict,
         description="per-task changes to the fields above, e.g. {CSTR: {total_timesteps: 45000}}",

@@ -2,6 +2,7 @@
 import sys
 
 from chapters.common.budget import load_workflow_config
+from chapters.common.config import load_yaml
 
 WF = load_workflow_config(config)  # a bad key or budget name fails here, before any job runs
 BUDGET = WF.budget
@@ -32,3 +33,10 @@ def train_runtime_min(budget, steps_per_s=15.0):
 def train_mem_mb(budget, obs_dim=400):
     """Replay buffer (obs and next obs, float32) plus 3 GB for the process."""
     return 3000 + int(min(budget.buffer_size or 1_000_000, budget.total_timesteps) * obs_dim * 8 / 1e6)
+
+
+rule all:
+    """Every figure and table of the contract (workflow/targets.yaml) and reports/reproduction.md."""
+    input:
+        [t for targets in load_yaml(f"{REPO}/workflow/targets.yaml").values() for t in targets],
+        "reports/reproduction.md",

@@ -1,0 +1,277 @@
+"""Entry point: train one chapter-4 run (method x stage x seed), episode by episode, resumable.
+
+    python -m chapters.ch4_formation.train --method ours --stage stage1 --seed 0 --budget quick \
+        --budget-file workflow/config.yaml --out results/quick/ch4/runs/stage1/ours/seed0
+    python -m chapters.ch4_formation.train --method ours --stage stage2 --seed 0 ... \
+        --init results/quick/ch4/runs/stage1/ours/seed0/model.pt   # Sec. 4.6.2: stage 2 starts from stage 1
+
+One CSV row per episode (Fig. 4.5: formation error and goals per episode; Fig. 4.6: the MPC-deviation
+penalty). The replay buffer stores the RL action, the observation carries the executed one (Sec. 4.6.1).
+A checkpoint (agent, replay buffer, counters) is written every `checkpoint_every` steps at an episode end
+and on SIGTERM / Ctrl-C; a rerun with the same config resumes from it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import signal
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from chapters.ch4_formation.config import DEFAULT_CONFIG, Ch4Config, load_config
+from chapters.ch4_formation.methods import AGENTS, make_agent, make_env
+from chapters.common.budget import Budget, load_budget
+from chapters.common.csvlog import CSVLog
+from chapters.common.device import limit_cpu_threads
+from chapters.common.provenance import config_hash, provenance_record, write_json_atomic
+from chapters.common.run_dir import RunDir
+from chapters.common.seeding import set_global_seed
+
+MODEL = "model.pt"
+
+
+def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+@dataclass
+class EpisodeStats:
+    """Sums over one episode, turned into one CSV row at its end."""
+
+    length: int = 0
+    reward: float = 0.0
+    goals: int = 0
+    formation_error: float = 0.0
+    mpc_penalty: float = 0.0
+    filter_failures: int = 0
+    last_update: dict[str, float] = field(default_factory=dict)
+
+    def add(self, info: dict[str, Any], update: dict[str, float]) -> None:
+        self.length += 1
+        self.reward += float(np.mean(info["agent_rewards"]))
+        self.goals += int(bool(info["goal_reached"]))
+        self.formation_error += float(info["formation_error"])
+        self.mpc_penalty += float(np.mean(info["mpc_penalty"]))
+        self.filter_failures += int(info["filter_failures"])
+        if update:
+            self.last_update = update
+
+    def row(self, step: int, episode: int, info: dict[str, Any], truncated: bool, wall: float) -> dict:
+        n = max(self.length, 1)
+        u = self.last_update
+        return {
+            "step": step,
+            "episode": episode,
+            "length": self.length,
+            "return": self.reward,
+            "goals": self.goals,
+            "collision": int(bool(info.get("collision", False))),
+            "stuck": int(bool(info.get("stuck", False))),
+            "truncated": int(truncated),
+            "formation_error": self.formation_error / n,
+            "mpc_penalty": self.mpc_penalty / n,
+            "filter_failures": self.filter_failures,
+            "critic_loss": u.get("critic_loss"),
+            "actor_loss": u.get("actor_loss"),
+            "alpha": u.get("alpha"),
+            "wall_time": wall,
+        }
+
+
+def _checkpoint(run: RunDir, agent: Any, state: dict[str, Any]) -> None:
+    """Agent, replay buffer and counters, each written to a temporary name first."""
+    run.make()
+    tmp = run.ckpt / "model.tmp.pt"
+    agent.save(tmp)
+    tmp.replace(run.ckpt / MODEL)
+    tmp_buf = run.ckpt / "replay.tmp.npz"
+    agent.save_replay(tmp_buf)
+    tmp_buf.replace(run.ckpt / "replay.npz")
+    write_json_atomic(run.ckpt_state, state)
+
+
+def train(
+    out: str | Path,
+    cfg: Ch4Config,
+    method: str,
+    stage: str,
+    seed: int,
+    budget: Budget,
+    budget_name: str,
+    init: str | Path | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Train (or resume) one run; writes `train.csv`, `model.pt`, `filter.json`, `provenance.json`."""
+    m, st = cfg.method(method), cfg.stage(stage)
+    if not m.trained:
+        raise ValueError(
+            f"method '{method}' is not trained; valid: {[k for k, v in cfg.methods.items() if v.trained]}"
+        )
+    config = {
+        "chapter": "ch4",
+        "method": method,
+        "stage": stage,
+        "scenario": st.scenario,
+        "method_config": m.model_dump(),
+        "env": cfg.env,
+        "filter": cfg.filter if m.train_filter else None,
+        "agents": cfg.agents.get(m.algo, {}),  # type: ignore[call-overload]
+        "mpc_deviation_weight": cfg.mpc_deviation_weight,
+        "init": str(init) if init else None,
+        "budget": budget_name,
+        "budget_settings": budget.model_dump(),
+        "seed": seed,
+    }
+    chash = config_hash(config)
+    run = RunDir(Path(out)).make()
+    write_json_atomic(
+        run.config, {"config": config, "config_hash": chash, "seed": seed, "budget": budget_name}
+    )
+    set_global_seed(seed)
+    env = make_env(cfg, st.scenario, m.train_filter, max_steps=budget.max_episode_steps)
+    log = CSVLog(run.partial_log)
+
+    state = _read_state(run)
+    if state is not None and state.get("config_hash") == chash:
+        agent = AGENTS[m.algo].load(run.ckpt / MODEL, device="cpu")  # type: ignore[index]
+        agent.load_replay(run.ckpt / "replay.npz")
+        log.truncate_after(int(state["step"]))
+        step, episode, wall0, resumed_from = (
+            int(state["step"]),
+            int(state["episode"]),
+            state["wall_time"],
+            state["step"],
+        )
+    else:
+        shutil.rmtree(run.ckpt, ignore_errors=True)
+        run.partial_log.unlink(missing_ok=True)
+        log = CSVLog(run.partial_log)
+        if init is not None:  # Sec. 4.6.2: stage 2 continues the stage-1 policy with a fresh buffer
+            agent = AGENTS[m.algo].load(init, device="cpu")  # type: ignore[index]
+            agent.reset_replay(budget.buffer_size, budget.learning_starts)
+        else:
+            agent = make_agent(cfg, method, seed, budget.buffer_size, budget.learning_starts)
+        step, episode, wall0, resumed_from = 0, 0, 0.0, None
+
+    rng = np.random.default_rng(seed + 7919 * episode)  # warm-up actions; reseeded by episode on resume
+    space = env.action_space
+    max_episodes = budget.total_episodes or np.inf
+    bar = tqdm(total=budget.total_timesteps, initial=step, disable=not progress, desc=str(out), unit="step")
+    t0 = time.time()
+    last_ckpt = step
+    old = {s: signal.signal(s, _raise_interrupt) for s in (signal.SIGTERM,)}
+
+    def counters() -> dict[str, Any]:
+        return {"config_hash": chash, "step": step, "episode": episode, "wall_time": wall0 + time.time() - t0}
+
+    try:
+        while step < budget.total_timesteps and episode < max_episodes:
+            obs, _ = env.reset(seed=seed * 100_003 + episode)
+            stats, done, truncated, info = EpisodeStats(), False, False, {}
+            while not done and step < budget.total_timesteps:
+                if init is None and step < budget.learning_starts:
+                    low, high = space.low, space.high
+                    action = rng.uniform(low, high).astype(np.float32)
+                else:
+                    action = agent.act(obs, deterministic=False)
+                next_obs, _, terminated, truncated, info = env.step(action)
+                dones = np.full(len(action), float(terminated))  # a truncated episode bootstraps
+                agent.store(obs, action, info["agent_rewards"], next_obs, dones)
+                update = agent.update()
+                stats.add(info, update)
+                obs, step, done = next_obs, step + 1, terminated or truncated
+                bar.update(1)
+            episode += 1
+            log.write(stats.row(step, episode, info, bool(truncated or not done), counters()["wall_time"]))
+            if step - last_ckpt >= budget.checkpoint_every:
+                _checkpoint(run, agent, counters())
+                last_ckpt = step
+    except KeyboardInterrupt:
+        _checkpoint(run, agent, counters())
+        raise
+    finally:
+        bar.close()
+        for s, handler in old.items():
+            signal.signal(s, handler)
+
+    tmp = run.root / "model.tmp.pt"
+    agent.save(tmp)
+    tmp.replace(run.root / MODEL)
+    times = np.asarray(env.solve_times_ms, dtype=float)
+    filter_stats = {
+        "enabled": env.safety_filter is not None,
+        "failures": env.filter_failures,
+        "solves": int(times.size),
+        "median_ms": float(np.median(times)) if times.size else None,
+        "p95_ms": float(np.percentile(times, 95)) if times.size else None,
+    }
+    write_json_atomic(run.root / "filter.json", filter_stats)
+    run.partial_log.replace(run.log)
+    record = provenance_record(
+        config,
+        seed=seed,
+        budget=budget_name,
+        budget_settings=budget.model_dump(),
+        total_timesteps=step,
+        episodes=episode,
+        resumed_from=resumed_from,
+        wall_time_s=counters()["wall_time"],
+        filter=filter_stats,
+    )
+    write_json_atomic(run.provenance, record)
+    shutil.rmtree(run.ckpt, ignore_errors=True)
+    return record
+
+
+def _read_state(run: RunDir) -> dict[str, Any] | None:
+    import json
+
+    if not (
+        run.ckpt_state.is_file() and (run.ckpt / MODEL).is_file() and (run.ckpt / "replay.npz").is_file()
+    ):
+        return None
+    return json.loads(run.ckpt_state.read_text())
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--method", required=True)
+    p.add_argument("--stage", required=True, help="stage1 (empty arena) or stage2 (cylinders)")
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--budget", default="quick")
+    p.add_argument("--budget-file", default="workflow/config.yaml")
+    p.add_argument("--config", default=str(DEFAULT_CONFIG), help="chapter-4 config")
+    p.add_argument("--init", default=None, help="model.pt of the previous stage (Sec. 4.6.2)")
+    p.add_argument("--out", required=True, help="run directory")
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--no-progress", action="store_true")
+    args = p.parse_args(argv)
+
+    limit_cpu_threads(args.threads)
+    budget = load_budget(args.budget_file, "ch4", args.budget)
+    cfg = load_config(args.config).for_budget(args.budget)
+    stage = cfg.stage(args.stage)
+    if stage.init_from is not None and args.init is None:
+        p.error(f"stage '{args.stage}' starts from stage '{stage.init_from}': pass --init <its model.pt>")
+    train(
+        args.out,
+        cfg,
+        args.method,
+        args.stage,
+        args.seed,
+        budget,
+        args.budget,
+        args.init,
+        not args.no_progress,
+    )
+
+
+if __name__ == "__main__":
+    main()
