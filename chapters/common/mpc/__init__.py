@@ -10,7 +10,7 @@ the RL action, hard or inverse-distance obstacle terms, other bounds, and pass w
 from chapters.common.mpc.closed_loop import ClosedLoopResult, nearest_surface_points, simulate_closed_loop
 from chapters.common.mpc.config import MPCConfig, MPCWeights, ObstacleModel
 from chapters.common.mpc.ocp import OCP, ParamLayout, build_ocp
-from chapters.common.mpc.solver import MPCSolution, MPCSolver
+from chapters.common.mpc.solver import MPCSolution, MPCSolver, WarmStart
 from chapters.common.mpc.unicycle import exact_step, rk4_function, wrap_angle
 
 __all__ = [
@@ -22,6 +22,7 @@ __all__ = [
     "MPCWeights",
     "ObstacleModel",
     "ParamLayout",
+    "WarmStart",
     "build_ocp",
     "exact_step",
     "nearest_surface_points",
