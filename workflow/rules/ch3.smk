@@ -104,7 +104,7 @@ rule fig3_5:
     input:
         csv=f"results/{BUDGET}/ch3/fig3_5{{panel}}.csv",
     output:
-        pdf="figures/fig3_5{panel}.pdf",
+        pdf=report("figures/fig3_5{panel}.pdf", caption="../report/fig3_5.rst", category="Chapter 3"),
         provenance="figures/fig3_5{panel}.provenance.json",
     wildcard_constraints:
         panel="[abc]",

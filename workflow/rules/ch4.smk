@@ -128,7 +128,7 @@ rule ch4_curves:
     input:
         csv=f"results/{BUDGET}/ch4/{{fig}}.csv",
     output:
-        pdf="figures/{fig}.pdf",
+        pdf=report("figures/{fig}.pdf", caption="../report/ch4_curves.rst", category="Chapter 4"),
         provenance="figures/{fig}.provenance.json",
     wildcard_constraints:
         fig="|".join(CH4_CURVES),
@@ -145,7 +145,7 @@ rule ch4_table:
         lambda wc: ch4_eval_files(wc.table),
     output:
         csv="tables/{table}.csv",
-        md="tables/{table}.md",
+        md=report("tables/{table}.md", caption="../report/ch4_tables.rst", category="Chapter 4"),
     wildcard_constraints:
         table="|".join(CH4_TABLES),
     params:

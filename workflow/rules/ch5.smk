@@ -66,7 +66,7 @@ rule ch5_curves:
     input:
         csv=f"results/{BUDGET}/ch5/{{fig}}.csv",
     output:
-        pdf="figures/{fig}.pdf",
+        pdf=report("figures/{fig}.pdf", caption="../report/ch5_curves.rst", category="Chapter 5"),
         provenance="figures/{fig}.provenance.json",
     wildcard_constraints:
         fig="|".join(CH5_CURVES),
@@ -89,7 +89,7 @@ rule fig5_5:
             seed=CH5_BUDGET.seeds[0],
         ),
     output:
-        pdf="figures/fig5_5.pdf",
+        pdf=report("figures/fig5_5.pdf", caption="../report/fig5_5.rst", category="Chapter 5"),
         csv=f"results/{BUDGET}/ch5/fig5_5_trajectory.csv",
         provenance="figures/fig5_5.provenance.json",
     params:
