@@ -88,3 +88,15 @@ def test_paper_dry_run_lists_two_stages_of_4000_episodes_x_3_seeds(tmp_path: Pat
     # 7 methods x 3 seeds (DMPC: 1) on goal suites + spath; ours on obstacles, teams; ours, MASAC on configs
     n_eval = (6 * 3 + 1) * 3 + 3 + 3 + 2 * 3
     assert any(line.split()[:2] == ["ch4_eval", str(n_eval)] for line in out.splitlines()), out[-2000:]
+
+
+@pytest.mark.slow
+def test_snakemake_report_collects_the_chapter4_figures_and_tables(smoke_dir: Path) -> None:
+    import zipfile
+
+    out = smoke_dir / "ch4_report.zip"
+    proc = _snakemake("ch4", "--config", "budget=smoke", "--report", str(out), cwd=smoke_dir)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    names = zipfile.ZipFile(out).namelist()
+    for name in ("fig4_5.pdf", "fig4_6.pdf", "table4_1.md", "table4_8.md"):
+        assert any(n.endswith("/" + name) for n in names), name
