@@ -84,7 +84,8 @@ def test_paper_dry_run_lists_two_stages_of_4000_episodes_x_3_seeds(tmp_path: Pat
     assert out.count("at most 4,000 episodes of <= 1,500 steps (budget paper)") == n_runs
     for method in TRAINED:
         for seed in (0, 1, 2):
-            assert f"results/paper/ch4/runs/stage2/{method}/seed{seed}/train.csv" in out
+            for stage in ("stage1", "stage2"):
+                assert f"ch4: train {method}, {stage}, seed {seed}: 6,000,000 env steps" in out
     # 7 methods x 3 seeds (DMPC: 1) on goal suites + spath; ours on obstacles, teams; ours, MASAC on configs
     n_eval = (6 * 3 + 1) * 3 + 3 + 3 + 2 * 3
     assert any(line.split()[:2] == ["ch4_eval", str(n_eval)] for line in out.splitlines()), out[-2000:]

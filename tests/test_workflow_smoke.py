@@ -149,6 +149,8 @@ def test_chapter6_notebook_executes_on_the_smoke_artefacts(smoke_dir: Path) -> N
             os.environ.pop(key, None)
     text = "".join(o.get("text", "") for c in nb.cells for o in c.get("outputs", []))
     assert "is missing" not in text and "mean rho per joint" in text
+    images = sum("image/png" in o.get("data", {}) for c in nb.cells for o in c.get("outputs", []))
+    assert images >= 3  # Figs. 6.3/6.4 re-plotted and the demo: inline, not swallowed by the Agg backend
 
 
 def _paper_runs() -> set[tuple[str, str, int]]:
