@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import math
+from abc import ABC, abstractmethod
 from pathlib import Path
 from typing import Any, ClassVar, Literal, Self
 
@@ -75,7 +76,7 @@ def clip_step(
     optimizer.step()
 
 
-class CTDEAgent:
+class CTDEAgent(ABC):
     """Plumbing shared by MASAC and MADDPG: seeding, acting, storing, replay and checkpoint I/O."""
 
     config_cls: ClassVar[type[AgentConfig]] = AgentConfig
@@ -110,8 +111,9 @@ class CTDEAgent:
             self._build()
         self.buffer = JointReplayBuffer(self.config.buffer_size, n_agents, self.obs_dim, ACTION_DIM)
 
+    @abstractmethod
     def _build(self) -> None:
-        raise NotImplementedError
+        """Create the actor, critics, targets and optimisers (MASAC and MADDPG differ here)."""
 
     def _make_actor(self, stochastic: bool) -> ScanActor:
         c = self.config
