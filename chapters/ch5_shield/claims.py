@@ -1,5 +1,6 @@
 """Entry point: chapter 5's section of `reports/reproduction.md` — final goals, collisions and their ratio
-per method and arena (Fig. 5.3), the solver-failure table, and a verdict per claim, read from the artefacts.
+per method and arena (Figs. 5.3, 5.4), the solver-failure table, and a verdict per claim, read from the
+artefacts.
 The thesis gives curves only, so there are no thesis numbers to put beside ours.
 
     python -m chapters.ch5_shield.claims --results results/quick/ch5 --tables tables --budget quick \
@@ -52,6 +53,48 @@ def fig5_3_claims(df: pd.DataFrame) -> tuple[list[str], list[Claim]]:
     return lines, claims
 
 
+def fig5_4_claims(df: pd.DataFrame) -> tuple[list[str], list[Claim]]:
+    """Sec. 5.5.2: goal information makes the supervisor collide more and lowers the ratio."""
+    final = final_values(df).set_index("method")
+    lines = ["| method | goals | collisions | goals / collisions |", "|---|---|---|---|"]
+    lines += [
+        f"| {m} | {r['goals']:.1f} | {r['collisions']:.1f} | {r['goals_collisions_ratio']:.2f} |"
+        for m, r in final.iterrows()
+    ]
+    if not {"ours", "ours_goal"} <= set(final.index):
+        return lines, [Claim("fig5_4", "goal information lowers the ratio", "not built", "rows missing")]
+    ours, goal = final.loc["ours"], final.loc["ours_goal"]
+    claims = [
+        Claim(
+            "fig5_4",
+            "without goal information the supervisor has the higher goals-to-collisions ratio",
+            verdict_of(int(ours["goals_collisions_ratio"] > goal["goals_collisions_ratio"]), 1),
+            f"ratio {ours['goals_collisions_ratio']:.2f} (ours)"
+            f" vs {goal['goals_collisions_ratio']:.2f} (goal info)",
+        ),
+        Claim(
+            "fig5_4",
+            "goal information makes the supervisor collide more",
+            verdict_of(int(goal["collisions"] > ours["collisions"]), 1),
+            f"collisions {goal['collisions']:.0f} (goal info) vs {ours['collisions']:.0f} (ours)",
+        ),
+    ]
+    return lines, claims
+
+
+def failure_rows(table: pd.DataFrame) -> list[str]:
+    """The failure table as Markdown rows (per env and shield: failures per 1,000 steps, solve times)."""
+    lines = [
+        "| env | method | failures / 1,000 steps | solve median (ms) | solve p95 (ms) |",
+        "|---|---|---|---|---|",
+    ]
+    return lines + [
+        f"| {r['env']} | {r['method']} | {r['failures_per_1000']:.1f} | {r['solve_ms_median']:.2f} |"
+        f" {r['solve_ms_p95']:.2f} |"
+        for _, r in table.iterrows()
+    ]
+
+
 def failure_claim(table: pd.DataFrame) -> Claim:
     """The thesis's central claim: the dynamic shield fails less often than the static one."""
     per = table.pivot_table(index="env", columns="method", values="failures_per_1000")
@@ -77,10 +120,16 @@ def build_section(results: Path, tables: Path, budget: str) -> str:
         rows, found = fig5_3_claims(pd.read_csv(path))
         lines += ["### `figures/fig5_3.pdf` (final values, ours; the thesis has curves only)", "", *rows, ""]
         claims += found
+    path = results / "fig5_4.csv"
+    if path.is_file():
+        rows, found = fig5_4_claims(pd.read_csv(path))
+        lines += ["### `figures/fig5_4.pdf` (final values; the thesis has curves only)", "", *rows, ""]
+        claims += found
     path = tables / "table5_failures.csv"
     if path.is_file():
-        lines += ["### `tables/table5_failures.md` (not in the thesis)", ""]
-        claims.append(failure_claim(pd.read_csv(path)))
+        table = pd.read_csv(path)
+        lines += ["### `tables/table5_failures.md` (not in the thesis)", "", *failure_rows(table), ""]
+        claims.append(failure_claim(table))
     lines += ["### Claims", "", *(c.line() for c in claims), ""]
     if budget != "paper":
         lines += [f"At budget `{budget}` the runs are far shorter than the thesis's 1M steps.", ""]
