@@ -90,7 +90,7 @@ def plot(df: pd.DataFrame, geometry: dict) -> plt.Figure:
     ax.set_aspect("equal")
     ax.set_xlim(-h - 0.3, h + 0.3)
     ax.set_ylim(-h - 0.3, h + 0.3)
-    ax.legend(loc="lower left", fontsize=7)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=3, fontsize=7, frameon=False)
     ax.set_title("trajectory, environment (a)")
     for j, (r, c) in QUADRANT_PANEL.items():
         wax = fig.add_subplot(grid[r, 1 + c])
