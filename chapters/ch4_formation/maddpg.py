@@ -13,7 +13,7 @@ from typing import ClassVar, Literal
 import numpy as np
 import torch
 
-from chapters.ch4_formation.masac import AgentConfig, CTDEAgent, clip_step
+from chapters.ch4_formation.masac import AgentConfig, CTDEAgent, adam, clip_step
 from chapters.ch4_formation.networks import soft_update, squash
 
 
@@ -42,8 +42,8 @@ class MADDPG(CTDEAgent):
         self.critic = self._make_mlp_critic(n_q=1)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=c.lr)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=c.lr)
+        self.actor_opt = adam(self.actor.parameters(), c.lr)
+        self.critic_opt = adam(self.critic.parameters(), c.lr)
         low = torch.as_tensor(self.action_low, dtype=torch.float32, device=self.device)
         high = torch.as_tensor(self.action_high, dtype=torch.float32, device=self.device)
         self._low, self._high, self._half = low, high, 0.5 * (high - low)

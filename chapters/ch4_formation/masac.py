@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any, ClassVar, Literal, Self
 
@@ -64,6 +65,11 @@ class MASACConfig(AgentConfig):
     )
     # MAAC: the other agents' actions in the actor loss are current-policy samples; "buffer" as in MADDPG
     other_actions: Literal["policy", "buffer"] = "policy"
+
+
+def adam(params: Iterable[nn.Parameter], lr: float) -> torch.optim.Adam:
+    """Adam with the fused kernel: one op per step instead of several per tensor (~7 % of an update)."""
+    return torch.optim.Adam(params, lr=lr, fused=True)
 
 
 def clip_step(
@@ -247,9 +253,9 @@ class MASAC(CTDEAgent):
         self.log_alpha_holder = nn.ParameterDict(
             {"log_alpha": nn.Parameter(torch.tensor(math.log(c.alpha0), device=self.device))}
         )
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=c.lr)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=c.lr)
-        self.alpha_opt = torch.optim.Adam(self.log_alpha_holder.parameters(), lr=c.lr)
+        self.actor_opt = adam(self.actor.parameters(), c.lr)
+        self.critic_opt = adam(self.critic.parameters(), c.lr)
+        self.alpha_opt = adam(self.log_alpha_holder.parameters(), c.lr)
 
     @property
     def log_alpha(self) -> torch.Tensor:

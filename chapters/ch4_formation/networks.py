@@ -325,7 +325,6 @@ class MLPCritic(nn.Module):
 def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
     """Polyak update of parameters; buffers (BatchNorm running statistics) are copied (as SB3 does)."""
     with torch.no_grad():
-        for t, s in zip(target.parameters(), source.parameters(), strict=True):
-            t.lerp_(s, tau)
+        torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)  # one op for all
         for t, s in zip(target.buffers(), source.buffers(), strict=True):
             t.copy_(s)
