@@ -17,14 +17,20 @@ from chapters.ch5_shield.curves import final_values
 from chapters.common.reproduction import Claim, section_cli, verdict_of
 
 
+def final_rows(final: pd.DataFrame, keys: tuple[str, ...]) -> list[str]:
+    """Markdown rows of final goals, collisions and ratio, led by the columns `keys` (e.g. env, method)."""
+    head = " | ".join(keys)
+    lines = [f"| {head} | goals | collisions | goals / collisions |", "|---" * (len(keys) + 3) + "|"]
+    return lines + [
+        f"| {' | '.join(str(r[k]) for k in keys)} | {r['goals']:.1f} | {r['collisions']:.1f} |"
+        f" {r['goals_collisions_ratio']:.2f} |"
+        for _, r in final.iterrows()
+    ]
+
+
 def fig5_3_claims(df: pd.DataFrame) -> tuple[list[str], list[Claim]]:
     final = final_values(df)
-    lines = ["| env | method | goals | collisions | goals / collisions |", "|---|---|---|---|---|"]
-    for _, r in final.iterrows():
-        lines.append(
-            f"| {r['env']} | {r['method']} | {r['goals']:.1f} | {r['collisions']:.1f} |"
-            f" {r['goals_collisions_ratio']:.2f} |"
-        )
+    lines = final_rows(final, ("env", "method"))
     envs = list(dict.fromkeys(final["env"]))
     best = {}  # env -> the methods sharing the highest ratio
     for e in envs:
@@ -55,12 +61,8 @@ def fig5_3_claims(df: pd.DataFrame) -> tuple[list[str], list[Claim]]:
 
 def fig5_4_claims(df: pd.DataFrame) -> tuple[list[str], list[Claim]]:
     """Sec. 5.5.2: goal information makes the supervisor collide more and lowers the ratio."""
+    lines = final_rows(final_values(df), ("method",))
     final = final_values(df).set_index("method")
-    lines = ["| method | goals | collisions | goals / collisions |", "|---|---|---|---|"]
-    lines += [
-        f"| {m} | {r['goals']:.1f} | {r['collisions']:.1f} | {r['goals_collisions_ratio']:.2f} |"
-        for m, r in final.iterrows()
-    ]
     if not {"ours", "ours_goal"} <= set(final.index):
         return lines, [Claim("fig5_4", "goal information lowers the ratio", "not built", "rows missing")]
     ours, goal = final.loc["ours"], final.loc["ours_goal"]
