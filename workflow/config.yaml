@@ -187,15 +187,15 @@ chapters:
         checkpoint_every: 300
         max_episode_steps: 100           # three episodes per stage, so the curves have points
         buffer_size: 10000
-      quick:                             # a 2-core laptop: fig4_5 (2 methods x 2 stages) in about an hour
-        total_timesteps: 20000
+      quick:                             # a 2-core laptop: the whole chapter (12 runs + suites) in ~2 h
+        total_timesteps: 12000           # 20k took 57 min for fig4_5 alone (README), nothing learned yet
         seeds: [0]
         learning_starts: 2000            # the authors' REPLAY_INITIAL
         log_every: 500
         eval_every: 5000
         eval_episodes: 1
         checkpoint_every: 5000
-        max_episode_steps: 500           # 25 s episodes (thesis 1,500 steps) so 20k steps hold >= 40 resets
+        max_episode_steps: 500           # 25 s episodes (thesis 1,500 steps) so 12k steps hold >= 24 resets
         buffer_size: 100000
       paper:                             # thesis Sec. 4.6.2: 4,000 episodes per stage, 1,500 steps each, 3 seeds
         total_timesteps: 6000000         # the cap 4,000 x 1,500; episodes usually end earlier
