@@ -104,3 +104,15 @@ def test_paper_dry_run_lists_7000_episodes_x_5_seeds_per_curve(tmp_path: Path) -
     assert out.count("7,000,000 env steps (= 7,000 episodes of 1,000 steps) (budget paper)") == len(runs)
     assert "results/paper/ch3/runs/static/mpc_sac@selector.eps0=0.05/seed4/train.csv" in out
     assert "results/paper/ch3/runs/generalization/mpc_sac/seed4/eval.json" in out
+
+
+def test_quick_dry_run_is_one_seed_and_a_nested_override_adds_one(tmp_path: Path) -> None:
+    """Quick builds 15 runs; the README's nested `--config` override of one field doubles them."""
+    counts = []
+    for extra in ([], ["--config", 'chapters={"ch3": {"budgets": {"quick": {"seeds": [0, 1]}}}}']):
+        proc = _snakemake("-n", "ch3", *extra, cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        out = proc.stdout + proc.stderr
+        counts.append(next(int(ln.split()[1]) for ln in out.splitlines() if ln.split()[:1] == ["ch3_train"]))
+        assert out.count("40,000 env steps") == counts[-1]
+    assert counts == [len(_runs("", "quick")), 2 * len(_runs("", "quick"))] == [15, 30]

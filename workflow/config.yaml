@@ -20,7 +20,7 @@ chapters:
         buffer_size: 10000
       quick:                             # a 2-core laptop: 7 methods x 5 tasks (Fig. 6.3) in 1-2 hours
         total_timesteps: 10000
-        seeds: [0]                       # one seed: a second doubles every figure's time (--config seeds)
+        seeds: [0]                       # one seed: a second doubles every figure's time (README: overrides)
         learning_starts: 1000
         log_every: 500
         eval_every: 2500
@@ -86,9 +86,9 @@ chapters:
         checkpoint_every: 150
         max_episode_steps: 60            # five episodes, so the selector picks several times
         buffer_size: 10000
-      quick:                             # a 2-core laptop: fig3_5a (2 methods x 2 seeds) in about an hour
-        total_timesteps: 60000           # 60 full episodes (of the thesis's 7,000)
-        seeds: [0, 1]
+      quick:                             # a 2-core laptop: the whole chapter (15 runs) in about 2 h
+        total_timesteps: 40000           # 40 full episodes (of the thesis's 7,000); 60k x 2 seeds was ~5 h
+        seeds: [0]                       # one seed, as chapters 4-6 at quick (README: overrides, for seed bands)
         learning_starts: 4000            # the authors' REPLAY_INITIAL
         log_every: 1000
         eval_every: 10000
