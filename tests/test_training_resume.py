@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tempfile
 
 import gymnasium as gym
 import pandas as pd
@@ -91,3 +92,13 @@ def test_checkpoint_of_another_config_is_not_resumed(tmp_path, tiny_budget) -> N
         _run(run.root, tiny_budget, InterruptAt(gym.make("SpeedLimit1D-v0"), 170))
     _run(run.root, tiny_budget, gym.make("SpeedLimit1D-v0"), config={"method": "sac_reg", "lam": 1.0})
     assert json.loads(run.provenance.read_text())["resumed_from"] is None
+
+
+def test_a_run_leaves_no_sb3_temp_folder(tmp_path, tiny_budget, monkeypatch) -> None:
+    """SB3's default logger makes an empty tempdir/SB3-<time> per learn(); train_run's writes nothing."""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
+    _run(tmp_path / "run", tiny_budget, gym.make("SpeedLimit1D-v0"))
+    assert list(tmp.iterdir()) == []

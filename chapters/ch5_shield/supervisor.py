@@ -21,10 +21,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from stable_baselines3 import SAC
-from stable_baselines3.common.logger import configure
 
 from chapters.ch5_shield.config import SupervisorSettings
 from chapters.ch5_shield.shields import M_SECTORS
+from chapters.common.training import quiet_sb3_logger
 
 N_RAYS = 20
 BASE_OBS = N_RAYS + 2 + 2 + 2 * M_SECTORS  # 32
@@ -107,7 +107,7 @@ class Supervisor:
             device=device,
             verbose=0,
         )
-        self.sac.set_logger(configure(None, []))
+        self.sac.set_logger(quiet_sb3_logger())
         self.sac._current_progress_remaining = 1.0
         self.rng = np.random.default_rng(seed + 7919)
         self.steps = 0  # env steps seen
@@ -227,7 +227,7 @@ class Supervisor:
         """Inverse of `save_state`."""
         d = Path(directory)
         self.sac = SAC.load(d / "supervisor.zip", env=_SpaceOnly(self.obs_dim), device=self.sac.device)
-        self.sac.set_logger(configure(None, []))
+        self.sac.set_logger(quiet_sb3_logger())
         self.sac.load_replay_buffer(d / "supervisor_buffer.pkl")
         counters = json.loads((d / "supervisor_state.json").read_text())
         self.steps, self.updates, self.stored = counters["steps"], counters["updates"], counters["stored"]
@@ -238,5 +238,5 @@ class Supervisor:
     def load_policy(self, path: str | Path) -> None:
         """Replace the networks by a saved supervisor's (for evaluation and Fig. 5.5)."""
         self.sac = SAC.load(path, env=_SpaceOnly(self.obs_dim), device=self.sac.device)
-        self.sac.set_logger(configure(None, []))
+        self.sac.set_logger(quiet_sb3_logger())
         self.steps = max(self.steps, self.learning_starts)

@@ -15,6 +15,7 @@ from typing import Any
 
 import gymnasium as gym
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import VecEnv
 
 from chapters.common.budget import Budget
@@ -26,6 +27,15 @@ from chapters.common.safety_logger import CheckpointExtras, SafetyLogger, read_s
 
 def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
+
+
+def quiet_sb3_logger() -> Logger:
+    """An SB3 logger that records values but writes nothing.
+
+    SB3's default for `verbose=0` goes through `configure()`, which leaves an empty `/tmp/SB3-<time>`
+    folder behind for every `learn()` call; our runs log through `SafetyLogger` instead.
+    """
+    return Logger(folder=None, output_formats=[])
 
 
 def train_run(
@@ -81,6 +91,8 @@ def train_run(
         run.make()
         model = make_model(env)
 
+    if model.verbose == 0 and model.tensorboard_log is None:  # nothing for SB3 to write: no temp folder
+        model.set_logger(quiet_sb3_logger())
     remaining = budget.total_timesteps - model.num_timesteps
     callbacks: list[Any] = [logger]
     if progress:
