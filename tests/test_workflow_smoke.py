@@ -80,6 +80,7 @@ def test_smoke_pipeline_builds_the_relative_tables(smoke_dir: Path, table: str) 
     assert row["relative_return"] == pytest.approx(expected)
     md = (smoke_dir / "tables" / f"{table}.md").read_text()
     assert "budget `smoke`" in md and ("27.33" in md if table == "table6_1" else "18.49" in md)
+    assert "C_base / C_ours (above 1: the baseline violates more" in md and "`nan`: both are 0" in md
 
 
 @pytest.mark.slow

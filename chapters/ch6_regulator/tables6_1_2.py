@@ -21,8 +21,21 @@ from chapters.common.plotting import provenance_path
 from chapters.common.provenance import provenance_record, write_json_atomic
 
 REFERENCE = Path(__file__).resolve().parent / "reference" / "thesis_values.yaml"
-METRICS = (("relative_return", "Relative return improvement (higher is better)"),
-           ("relative_cost", "Relative cumulative cost of the baseline (lower is better)"))  # fmt: skip
+METRICS = (
+    (
+        "relative_return",
+        "Relative return improvement (R_ours - R_base) / |R_base| (above 0: ours earns more)",
+    ),
+    (
+        "relative_cost",
+        "Relative cumulative cost C_base / C_ours (above 1: the baseline violates more than ours;"
+        " the thesis's caption marks this metric with a down arrow)",
+    ),
+)
+FOOTNOTE = (
+    "`inf`: our cumulative cost is 0 and the baseline's is not; `nan`: both are 0. The raw final returns and"
+    " costs of both methods are in the CSV (`return_ours`, `return_baseline`, `cost_ours`, `cost_baseline`)."
+)
 
 
 def final_values(df: pd.DataFrame) -> pd.DataFrame:
@@ -75,6 +88,7 @@ def markdown(name: str, table: pd.DataFrame, ref: dict, labels: dict[str, str], 
                 t = thesis[ref["tasks"].index(task)] if thesis and task in ref["tasks"] else None
                 cells.append(f"{ours_v:.2f} / {t if t is not None else '—'}")
             out.append(f"| {labels.get(base, base)} | " + " | ".join(cells) + " |")
+    out += ["", FOOTNOTE]
     return "\n".join(out) + "\n"
 
 
