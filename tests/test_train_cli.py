@@ -12,6 +12,8 @@ from pathlib import Path
 
 import yaml
 
+from chapters.common.run_dir import RunDir
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -35,15 +37,14 @@ def test_sigterm_checkpoints_and_rerun_resumes(tmp_path: Path) -> None:
     budget_file, out = _budget_file(tmp_path), tmp_path / "run"
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     proc = subprocess.Popen(_cmd(budget_file, out), env=env, cwd=REPO, stderr=subprocess.PIPE, text=True)
-    state = out / "ckpt" / "state.json"
     deadline = time.time() + 120
-    while not state.exists() and time.time() < deadline and proc.poll() is None:
+    while RunDir(out).latest_checkpoint() is None and time.time() < deadline and proc.poll() is None:
         time.sleep(0.2)
-    assert state.exists(), "no checkpoint was written"
+    assert RunDir(out).latest_checkpoint() is not None, "no checkpoint was written"
     proc.send_signal(signal.SIGTERM)
     proc.wait(timeout=60)
     assert proc.returncode != 0
-    stopped_at = json.loads(state.read_text())["step"]
+    stopped_at = json.loads((RunDir(out).latest_checkpoint() / "state.json").read_text())["step"]
     assert 100 <= stopped_at < 1000
     assert not (out / "train.csv").exists()
 

@@ -50,7 +50,7 @@ def test_interrupted_run_resumes_from_its_checkpoint(tmp_path, tiny_budget) -> N
     run = RunDir(tmp_path / "run")
     with pytest.raises(KeyboardInterrupt):
         _run(run.root, tiny_budget, InterruptAt(gym.make("SpeedLimit1D-v0"), 170))
-    state = json.loads(run.ckpt_state.read_text())
+    state = json.loads((run.latest_checkpoint() / "state.json").read_text())
     assert state["step"] == 169  # the checkpoint written on interrupt
     assert not run.log.exists() and not run.model.exists()  # nothing that looks finished
 
@@ -80,7 +80,8 @@ def test_provenance_records_what_made_the_run(tmp_path, tiny_budget) -> None:
     ):
         assert key in prov, key
     assert prov["packages"]["torch"] and prov["packages"]["stable-baselines3"]
-    assert set(prov["git"]) == {"commit", "dirty"}
+    assert set(prov["git"]) == {"commit", "dirty", "diff"}
+    assert [s["start_step"] for s in prov["segments"]] == [0]
     log = pd.read_csv(run.log)
     assert {"episode_return", "cumulative_cost", "eval_return", "rho_mean", "cost_clip_fraction"} <= set(log)
     assert log["eval_return"].notna().sum() == 3  # every eval_every=100 steps

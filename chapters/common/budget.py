@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any, Literal
 
+import yaml
+
 from pydantic import Field, model_validator
 
-from chapters.common.config import ConfigError, StrictModel, load_yaml, parse
+from chapters.common.config import ConfigError, StrictModel, check_choice, load_yaml, parse
+from chapters.common.provenance import config_hash
 
 BudgetName = Literal["smoke", "quick", "paper"]
 BUDGET_NAMES: tuple[str, ...] = ("smoke", "quick", "paper")
@@ -24,9 +28,13 @@ class Budget(StrictModel):
     eval_episodes: int = Field(gt=0)
     checkpoint_every: int = Field(gt=0, description="env steps between resumable checkpoints")
     max_episode_steps: int | None = Field(
-        default=None, description="cap on episode length; only smoke uses it, so short runs finish episodes"
+        default=None,
+        gt=0,
+        description="cap on episode length; only smoke uses it, so short runs finish episodes",
     )
-    buffer_size: int | None = Field(default=None, description="replay buffer cap (None: the method's own)")
+    buffer_size: int | None = Field(
+        default=None, gt=0, description="replay buffer cap (None: the method's own)"
+    )
     total_episodes: int | None = Field(
         default=None, gt=0, description="episodic protocols: also stop after this many episodes"
     )
@@ -103,3 +111,32 @@ def load_budget(path: str | Path, chapter: str, name: str) -> Budget:
     if chapter not in cfg.chapters:
         raise ConfigError(f"{path}: no chapter '{chapter}' (valid: {', '.join(cfg.chapters)})")
     return select_budget(dict(cfg.chapters[chapter].budgets), name)
+
+
+def check_task_names(budgets: dict[str, Budget], valid: list[str] | tuple[str, ...], where: str) -> None:
+    """Every `task_overrides` key of every level names a task of `valid`; a typo is a `ConfigError`."""
+    for level, budget in budgets.items():
+        for task in budget.task_overrides:
+            check_choice(task, valid, f"task in {where}.budgets.{level}.task_overrides")
+
+
+def write_resolved_config(cfg: WorkflowConfig, chapter: str, directory: str | Path) -> Path:
+    """Write `chapter`'s block of the resolved workflow config (only the budget level in force) to a file
+    named by its hash, and return its path.
+
+    The entry points read their budget from this file, so a `--config` override given to Snakemake is what
+    the run trains with (the tracked `workflow/config.yaml` would not have it). The name changes with the
+    content, so a run never reads a budget other than the one its job was planned with.
+    """
+    if chapter not in cfg.chapters:
+        raise ConfigError(f"no chapter '{chapter}' (valid: {', '.join(cfg.chapters)})")
+    block = cfg.chapters[chapter].model_dump(mode="json")
+    block["budgets"] = {cfg.budget: block["budgets"][cfg.budget]}
+    data = {"budget": cfg.budget, "chapters": {chapter: block}}
+    path = Path(directory) / f"{chapter}-{config_hash(data)}.yaml"
+    if not path.is_file():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+        tmp.write_text(yaml.safe_dump(data, sort_keys=False))
+        tmp.replace(path)
+    return path

@@ -37,22 +37,34 @@ def config_hash(config: Any) -> str:
 
 
 def git_info(repo: str | Path | None = None) -> dict[str, Any]:
-    """Commit and dirty flag of the repository holding this package (None where git is unavailable)."""
+    """Commit, dirty flag and a hash of the uncommitted changes of the repository holding this package.
+
+    Untracked (not ignored) files count as dirty: a new source file changes what runs. `diff` hashes the
+    working tree's difference to the commit (None when clean), so two segments of a run can be compared.
+    Every field is None where git is unavailable (e.g. an installed wheel).
+    """
     cwd = Path(repo) if repo else Path(__file__).resolve().parent
+
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, check=True).stdout
+
     try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True
-        ).stdout.strip()
-        status = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=cwd,
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout
-        return {"commit": commit, "dirty": bool(status.strip())}
+        commit = git("rev-parse", "HEAD").strip()
+        status = git("status", "--porcelain", "--untracked-files=all")
+        diff = None
+        if status.strip():
+            h = hashlib.sha256(git("diff", "HEAD", "--binary").encode())
+            top = Path(git("rev-parse", "--show-toplevel").strip())
+            for name in sorted(git("ls-files", "--others", "--exclude-standard").splitlines()):
+                h.update(name.encode())
+                try:
+                    h.update((top / name).read_bytes())
+                except OSError:
+                    pass
+            diff = h.hexdigest()[:12]
+        return {"commit": commit, "dirty": bool(status.strip()), "diff": diff}
     except (OSError, subprocess.CalledProcessError):
-        return {"commit": None, "dirty": None}
+        return {"commit": None, "dirty": None, "diff": None}
 
 
 def package_versions(names: tuple[str, ...] = TRACKED_PACKAGES) -> dict[str, str | None]:

@@ -2,7 +2,9 @@
 
 <run>/config.json        resolved config (written at start)
 <run>/train.partial.csv  the log while training runs
-<run>/ckpt/              last checkpoint: model, replay buffer, logger state
+<run>/.lock              held by the one trainer working here (flock)
+<run>/segments.jsonl     code and host of every start / resume (while the run is incomplete)
+<run>/ckpt/step_<n>/     the last two checkpoints: model, replay buffer, state.json (see run_session)
 <run>/train.csv          final training log      } written only when the run completes,
 <run>/model.zip          final model             } so an interrupted run never leaves
 <run>/provenance.json    budget, seed, git, ...  } outputs that look finished
@@ -47,17 +49,10 @@ class RunDir:
     def ckpt(self) -> Path:
         return self.root / "ckpt"
 
-    @property
-    def ckpt_model(self) -> Path:
-        return self.ckpt / "model.zip"
-
-    @property
-    def ckpt_buffer(self) -> Path:
-        return self.ckpt / "replay_buffer.pkl"
-
-    @property
-    def ckpt_state(self) -> Path:
-        return self.ckpt / "state.json"
+    def latest_checkpoint(self) -> Path | None:
+        """The newest complete checkpoint directory (`ckpt/step_<n>`), or None."""
+        found = sorted(self.ckpt.glob("step_*")) if self.ckpt.is_dir() else []
+        return found[-1] if found else None
 
     def make(self) -> RunDir:
         self.ckpt.mkdir(parents=True, exist_ok=True)

@@ -6,7 +6,6 @@ and their curves align. The per-step cost is read from `info["cost"]`.
 
 from __future__ import annotations
 
-import json
 import time
 from collections import deque
 from pathlib import Path
@@ -18,8 +17,11 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from chapters.common.csvlog import CSVLog
 from chapters.common.evaluation import evaluate_with_cost
-from chapters.common.provenance import write_json_atomic
 from chapters.common.run_dir import RunDir
+from chapters.common.run_session import RunSession, SegmentEnd
+
+#: File names inside a checkpoint directory.
+CKPT_MODEL, CKPT_BUFFER = "model.zip", "replay_buffer.pkl"
 
 #: Training episodes averaged into the logged `episode_return` / `episode_cost`.
 EPISODE_WINDOW = 5
@@ -49,9 +51,18 @@ class SafetyLogger(BaseCallback):
         eval_seed: int = 10_000,
         state_extra: dict[str, Any] | None = None,
         extras: CheckpointExtras | None = None,
+        session: RunSession | None = None,
+        total_timesteps: int | None = None,
+        stop_at_total: bool = False,
     ) -> None:
+        """`session` writes the checkpoints and ends a segment at its time limit (None: one for `run`,
+        no limit). With `stop_at_total`, training stops at `total_timesteps` env steps, so an on-policy
+        run's last rollout cannot overshoot the budget (SB3 would finish the rollout)."""
         super().__init__()
         self.extras = extras
+        self.session = session if session is not None else RunSession(run.root, {})
+        self.total_timesteps = total_timesteps
+        self.stop_at = total_timesteps if stop_at_total else None
         self.run, self.log = run, CSVLog(run.partial_log)
         self.log_every, self.eval_every = log_every, eval_every
         self.eval_episodes, self.checkpoint_every = eval_episodes, checkpoint_every
@@ -94,14 +105,16 @@ class SafetyLogger(BaseCallback):
         self.log.truncate_after(step)
 
     def save_checkpoint(self) -> None:
-        """Model, replay buffer and logger state; the state file is written last, as the commit mark."""
-        self.run.make()
-        self.model.save(self.run.ckpt_model)
-        if hasattr(self.model, "save_replay_buffer"):
-            self.model.save_replay_buffer(self.run.ckpt_buffer)
-        if self.extras is not None:
-            self.extras.save_extras(self.run.ckpt)
-        write_json_atomic(self.run.ckpt_state, self.state())
+        """Model, replay buffer, extras and logger state, written atomically by the run session."""
+
+        def write(directory: Path) -> None:
+            self.model.save(directory / CKPT_MODEL)
+            if hasattr(self.model, "save_replay_buffer"):
+                self.model.save_replay_buffer(directory / CKPT_BUFFER)
+            if self.extras is not None:
+                self.extras.save_extras(directory)
+
+        self.session.save_checkpoint(write, self.state())
 
     # -- SB3 hooks ---------------------------------------------------------------------------------
     def _on_training_start(self) -> None:
@@ -133,6 +146,11 @@ class SafetyLogger(BaseCallback):
         if self.num_timesteps >= self._next_ckpt:
             self.save_checkpoint()
             self._next_ckpt += self.checkpoint_every
+        if self.stop_at is not None and self.num_timesteps >= self.stop_at:
+            return False  # SB3 then ends learn() without training on the cut rollout
+        if self.session.deadline_reached():
+            self.save_checkpoint()
+            raise SegmentEnd(int(self.num_timesteps), self.total_timesteps)
         return True
 
     def _write_row(self) -> None:
@@ -162,10 +180,3 @@ class SafetyLogger(BaseCallback):
         row["wall_time"] = self.wall_time + time.time() - self._t0
         row["fps"] = self.num_timesteps / max(row["wall_time"], 1e-9)
         self.log.write(row)
-
-
-def read_state(path: Path) -> dict[str, Any] | None:
-    """The checkpoint's logger state, or None when there is no complete checkpoint."""
-    if not path.is_file():
-        return None
-    return json.loads(path.read_text())

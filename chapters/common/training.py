@@ -5,28 +5,22 @@ Chapters build the env and the model; this module owns everything around `learn(
 
 from __future__ import annotations
 
-import shutil
-import signal
 import time
 from collections.abc import Callable
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 import gymnasium as gym
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
 from chapters.common.budget import Budget
 from chapters.common.progress import ProgressBar
-from chapters.common.provenance import config_hash, provenance_record, write_json_atomic
-from chapters.common.run_dir import RunDir
-from chapters.common.safety_logger import CheckpointExtras, SafetyLogger, read_state
-
-
-def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt(f"signal {signum}")
+from chapters.common.provenance import provenance_record, write_json_atomic
+from chapters.common.run_session import RunSession
+from chapters.common.safety_logger import CKPT_BUFFER, CKPT_MODEL, CheckpointExtras, SafetyLogger
 
 
 def quiet_sb3_logger() -> Logger:
@@ -51,19 +45,42 @@ def train_run(
     device: str = "auto",
     progress: bool = True,
     extras: CheckpointExtras | None = None,
+    max_runtime_s: float | None = None,
 ) -> BaseAlgorithm:
     """Train (or resume) one run and write `train.csv`, `model.zip`, `provenance.json` at the end.
 
-    A checkpoint whose config hash matches is resumed; one from a different config is discarded.
-    SIGINT/SIGTERM save a checkpoint before the process exits, so an interrupted run loses nothing.
-    `extras` checkpoints state outside the model (e.g. chapter 5's supervisor in the env) alongside it.
+    The run's `RunSession` locks the directory, checkpoints atomically, records every segment's code and
+    ends a segment after `max_runtime_s` (raising `SegmentEnd` after a checkpoint). A checkpoint whose
+    config hash matches is resumed; one from a different config is discarded. SIGTERM (and the death of
+    the workflow that started the job) saves a checkpoint before the process exits. `extras` checkpoints
+    state outside the model (e.g. chapter 5's supervisor in the env) alongside it. On-policy methods stop
+    at exactly `budget.total_timesteps` env steps, like the off-policy ones.
     """
-    run = RunDir(Path(run_root)).make()
-    chash = config_hash(config)
+    with RunSession(run_root, config, max_runtime_s=max_runtime_s) as session:
+        return _train(session, config, budget, budget_name, seed, make_model, algo_class, env, eval_env,
+                      device, progress, extras)  # fmt: skip
+
+
+def _train(
+    session: RunSession,
+    config: dict[str, Any],
+    budget: Budget,
+    budget_name: str,
+    seed: int,
+    make_model: Callable[[VecEnv | gym.Env], BaseAlgorithm],
+    algo_class: type[BaseAlgorithm],
+    env: VecEnv | gym.Env,
+    eval_env: gym.Env | None,
+    device: str,
+    progress: bool,
+    extras: CheckpointExtras | None,
+) -> BaseAlgorithm:
+    run = session.run.make()
+    chash = session.config_hash
     write_json_atomic(
         run.config, {"config": config, "config_hash": chash, "seed": seed, "budget": budget_name}
     )
-
+    on_policy = issubclass(algo_class, OnPolicyAlgorithm)
     logger = SafetyLogger(
         run,
         log_every=budget.log_every,
@@ -72,32 +89,35 @@ def train_run(
         checkpoint_every=budget.checkpoint_every,
         eval_env=eval_env,
         eval_seed=10_000 + seed,
-        state_extra={"config_hash": chash},
         extras=extras,
+        session=session,
+        total_timesteps=budget.total_timesteps,
+        stop_at_total=on_policy,
     )
-    state = read_state(run.ckpt_state)
-    resumed_from = None
-    if state is not None and state.get("config_hash") == chash and run.ckpt_model.is_file():
-        model = algo_class.load(run.ckpt_model, env=env, device=device)
-        if run.ckpt_buffer.is_file() and hasattr(model, "load_replay_buffer"):
-            model.load_replay_buffer(run.ckpt_buffer)
-        logger.restore(state)
+
+    def load(ckpt: Path, state: dict[str, Any]) -> BaseAlgorithm:
+        model = algo_class.load(ckpt / CKPT_MODEL, env=env, device=device)
+        if (ckpt / CKPT_BUFFER).is_file() and hasattr(model, "load_replay_buffer"):
+            model.load_replay_buffer(ckpt / CKPT_BUFFER)
         if extras is not None:
-            extras.load_extras(run.ckpt)
-        resumed_from = int(state["step"])
+            extras.load_extras(ckpt)
+        return model
+
+    resumed = session.resume(load)
+    if resumed is not None:
+        model, state = resumed
+        logger.restore(state)
+        resumed_from: int | None = int(state["step"])
     else:
-        shutil.rmtree(run.ckpt, ignore_errors=True)
-        run.partial_log.unlink(missing_ok=True)
-        run.make()
-        model = make_model(env)
+        model, resumed_from = make_model(env), None
+    session.begin_segment(resumed_from or 0)
 
     if model.verbose == 0 and model.tensorboard_log is None:  # nothing for SB3 to write: no temp folder
         model.set_logger(quiet_sb3_logger())
     remaining = budget.total_timesteps - model.num_timesteps
     callbacks: list[Any] = [logger]
     if progress:
-        callbacks.append(ProgressBar(budget.total_timesteps, desc=Path(run_root).as_posix()))
-    old = {s: signal.signal(s, _raise_interrupt) for s in (signal.SIGTERM,)}
+        callbacks.append(ProgressBar(budget.total_timesteps, desc=run.root.as_posix()))
     t0 = time.time()
     try:
         if remaining > 0:
@@ -107,9 +127,6 @@ def train_run(
     except KeyboardInterrupt:
         logger.save_checkpoint()
         raise
-    finally:
-        for s, handler in old.items():
-            signal.signal(s, handler)
 
     tmp_model = run.root / "model.tmp.zip"
     model.save(tmp_model)
@@ -127,7 +144,8 @@ def train_run(
             wall_time_s=logger.state()["wall_time"],
             wall_time_this_process_s=time.time() - t0,
             device=str(model.device),
+            **session.provenance_extra(),
         ),
     )
-    shutil.rmtree(run.ckpt, ignore_errors=True)
+    session.finish()
     return model

@@ -5,6 +5,7 @@
 from chapters.ch3_mpc_guidance.variants import run_name as ch3_run_name
 
 CH3 = chapter("ch3")
+CH3_WORKFLOW_CONFIG = chapter_config_file("ch3")  # what its jobs read: overrides applied
 CH3_BUDGET = budget_of("ch3")
 CH3_RUNS = "results/{budget}/ch3/runs/{world}/{method}/seed{seed}"
 CH3_CONFIG = repo_path(CH3.method_config)
@@ -53,7 +54,7 @@ rule ch3_train:
         gpu=CH3.train_gpus,
     shell:
         "{PY} -m chapters.ch3_mpc_guidance.train --method '{wildcards.method}' --world {wildcards.world}"
-        " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {WORKFLOW_CONFIG}"
+        " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {CH3_WORKFLOW_CONFIG}"
         " --config {CH3_CONFIG} --threads {threads} --no-progress --out '{params.run}' > '{log}' 2>&1"
 
 
@@ -112,7 +113,7 @@ rule fig3_5:
         budget=BUDGET,
     shell:
         "{PY} -m chapters.ch3_mpc_guidance.fig3_5 --panel {wildcards.panel} --data {input.csv}"
-        " --out {output.pdf} --budget {params.budget} --budget-file {WORKFLOW_CONFIG} --config {CH3_CONFIG}"
+        " --out {output.pdf} --budget {params.budget} --budget-file {CH3_WORKFLOW_CONFIG} --config {CH3_CONFIG}"
 
 
 rule table3_3:

@@ -4,6 +4,7 @@
 from chapters.ch4_formation.config import load_config as ch4_load_config
 
 CH4 = chapter("ch4")
+CH4_WORKFLOW_CONFIG = chapter_config_file("ch4")  # what its jobs read: overrides applied
 CH4_BUDGET = budget_of("ch4")
 CH4_CONFIG = repo_path(CH4.method_config)
 CH4_CFG = ch4_load_config(CH4_CONFIG)
@@ -83,7 +84,7 @@ rule ch4_train:
         gpu=CH4.train_gpus,
     shell:
         "{PY} -m chapters.ch4_formation.train --method {wildcards.method} --stage {wildcards.stage}"
-        " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {WORKFLOW_CONFIG}"
+        " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {CH4_WORKFLOW_CONFIG}"
         " --config {CH4_CONFIG} {params.init} --threads {threads} --no-progress --out '{params.run}' > '{log}' 2>&1"
 
 
@@ -136,7 +137,7 @@ rule ch4_curves:
         budget=BUDGET,
     shell:
         "{PY} -m chapters.ch4_formation.curves --figure {wildcards.fig} --data {input.csv} --out {output.pdf}"
-        " --budget {params.budget} --budget-file {WORKFLOW_CONFIG} --config {CH4_CONFIG}"
+        " --budget {params.budget} --budget-file {CH4_WORKFLOW_CONFIG} --config {CH4_CONFIG}"
 
 
 rule ch4_table:
@@ -152,7 +153,7 @@ rule ch4_table:
         budget=BUDGET,
     shell:
         "{PY} -m chapters.ch4_formation.tables --table {wildcards.table} --budget {params.budget}"
-        " --budget-file {WORKFLOW_CONFIG} --config {CH4_CONFIG} --csv {output.csv} --md {output.md} {input:q}"
+        " --budget-file {CH4_WORKFLOW_CONFIG} --config {CH4_CONFIG} --csv {output.csv} --md {output.md} {input:q}"
 
 
 rule ch4:

@@ -2,6 +2,7 @@
 # A run is (env, method, seed); figures list their methods and envs in workflow/config.yaml (ch5.figures).
 
 CH5 = chapter("ch5")
+CH5_WORKFLOW_CONFIG = chapter_config_file("ch5")  # what its jobs read: overrides applied
 CH5_BUDGET = budget_of("ch5")
 CH5_RUNS = "results/{budget}/ch5/runs/{env}/{method}/seed{seed}"
 CH5_CURVES = ["fig5_3", "fig5_4"]
@@ -44,7 +45,7 @@ rule ch5_train:
         gpu=CH5.train_gpus,
     shell:
         "{PY} -m chapters.ch5_shield.train --method {wildcards.method} --env {wildcards.env}"
-        " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {WORKFLOW_CONFIG}"
+        " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {CH5_WORKFLOW_CONFIG}"
         " --config {params.method_config} --threads {threads} --no-progress --out '{params.run}' > '{log}' 2>&1"
 
 
@@ -75,7 +76,7 @@ rule ch5_curves:
         method_config=repo_path(CH5.method_config),
     shell:
         "{PY} -m chapters.ch5_shield.{wildcards.fig} --data {input.csv} --out {output.pdf}"
-        " --budget {params.budget} --budget-file {WORKFLOW_CONFIG} --config {params.method_config}"
+        " --budget {params.budget} --budget-file {CH5_WORKFLOW_CONFIG} --config {params.method_config}"
 
 
 rule fig5_5:
@@ -98,7 +99,7 @@ rule fig5_5:
         method_config=repo_path(CH5.method_config),
     shell:
         "{PY} -m chapters.ch5_shield.fig5_5 --run {params.run} --csv {output.csv} --out {output.pdf}"
-        " --budget {params.budget} --budget-file {WORKFLOW_CONFIG} --config {params.method_config}"
+        " --budget {params.budget} --budget-file {CH5_WORKFLOW_CONFIG} --config {params.method_config}"
 
 
 rule table5_failures:

@@ -4,6 +4,7 @@
 from chapters.ch6_regulator.variants import parse_run_name, run_name
 
 CH6 = chapter("ch6")
+CH6_WORKFLOW_CONFIG = chapter_config_file("ch6")  # what its jobs read: overrides applied
 CH6_BUDGET = budget_of("ch6")
 CH6_RUNS = "results/{budget}/ch6/runs/{task}/{method}/seed{seed}"
 CH6_CURVES = {"fig6_3", "fig6_4", "fig6_6"}  # learning-curve grids: methods x tasks
@@ -63,7 +64,7 @@ rule ch6_train:
         gpu=CH6.train_gpus,
     shell:
         "{PY} -m chapters.ch6_regulator.train {params.args} --task {wildcards.task}"
-        " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {WORKFLOW_CONFIG}"
+        " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {CH6_WORKFLOW_CONFIG}"
         " --config {params.method_config} --env-version {params.version} --threads {threads}"
         " --out '{params.run}' > '{log}' 2>&1"
 
@@ -95,7 +96,7 @@ rule ch6_learning_curves:
     shell:
         "{PY} -m chapters.ch6_regulator.learning_curves --figure {wildcards.fig} --data {input.csv}"
         " --out {output.pdf} --tasks {params.tasks} --budget {params.budget}"
-        " --budget-file {WORKFLOW_CONFIG} --config {params.method_config}"
+        " --budget-file {CH6_WORKFLOW_CONFIG} --config {params.method_config}"
 
 
 rule fig6_5:
@@ -111,7 +112,7 @@ rule fig6_5:
         method_config=repo_path(CH6.method_config),
     shell:
         "{PY} -m chapters.ch6_regulator.fig6_5 --data {input.csv} --out {output.pdf} --method {params.method}"
-        " --budget {params.budget} --budget-file {WORKFLOW_CONFIG} --config {params.method_config}"
+        " --budget {params.budget} --budget-file {CH6_WORKFLOW_CONFIG} --config {params.method_config}"
 
 
 rule ch6_actuation:
@@ -146,7 +147,7 @@ rule fig6_7:
         budget=BUDGET,
     shell:
         "{PY} -m chapters.ch6_regulator.fig6_7 --data {input} --out {output.pdf} --budget {params.budget}"
-        " --budget-file {WORKFLOW_CONFIG}"
+        " --budget-file {CH6_WORKFLOW_CONFIG}"
 
 
 rule table6_3:

@@ -1,15 +1,26 @@
 # Shared workflow helpers: the validated config, the budget in force, resource estimates.
+import os
 import sys
 
-from chapters.common.budget import load_workflow_config
+from chapters.common.budget import load_workflow_config, write_resolved_config
 from chapters.common.config import load_yaml
 
 WF = load_workflow_config(config)  # a bad key or budget name fails here, before any job runs
 BUDGET = WF.budget
-PY = sys.executable
+PY = sys.executable  # the interpreter snakemake runs in: same venv for every job
 REPO = workflow.basedir  # the Snakefile's folder: configs are resolved against it, outputs go to --directory
-WORKFLOW_CONFIG = f"{REPO}/workflow/config.yaml"
-REPRO_SECTIONS = []  # each chapter's rule file appends its section of reports/reproduction.md  # the interpreter snakemake runs in: same venv for every job
+REPRO_SECTIONS = []  # each chapter's rule file appends its section of reports/reproduction.md
+# Trainers exit (after a checkpoint) when this snakemake process dies, so no orphan outlives it.
+os.environ["REPRO_PARENT_PID"] = str(os.getpid())
+
+
+wildcard_constraints:
+    budget=BUDGET,  # no rule sizes its resources from one level and trains at another
+
+
+def chapter_config_file(name):
+    """The chapter's resolved workflow config (command-line overrides applied), which its jobs read."""
+    return str(write_resolved_config(WF, name, f"results/{BUDGET}/.config").resolve())
 
 
 def chapter(name):
