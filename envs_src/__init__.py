@@ -5,6 +5,9 @@
 * ``SpeedLimit1D-v0``: a 1-D speed-limit toy for tests/demos (see :mod:`envs_src.speed_limit`)
 * ``Nav2D*-v0``: the chapter-3 2-D TurtleBot navigation worlds (see :mod:`envs_src.nav2d`)
 * ``BulletNav{A,B,C}-v0``: chapter 5's PyBullet arenas, pillars and L-walls (:mod:`envs_src.bullet_nav`)
+
+Every env reports its per-step cost as a float in ``info["cost"]`` and rejects a NaN/inf or wrong-shape
+action with a ``ValueError`` that names it (:func:`envs_src.action_check.check_action`).
 """
 
 from envs_src.bullet_nav import register_bullet_nav_envs

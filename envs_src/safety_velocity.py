@@ -2,7 +2,8 @@
 
 Each task is the gymnasium MuJoCo v4 locomotion env (reward, observation, termination unchanged) plus a
 per-step binary speed cost ``info["cost"] = 1[v_t > threshold]`` (thesis Sec. 6.5.1).  v0 and v1 differ
-only in the threshold (and, for Swimmer, in which velocity is constrained).
+only in the threshold (and, for Swimmer, in which velocity is constrained).  A NaN/inf or wrong-shape
+action raises ``ValueError`` (the base envs would return a NaN reward or fail inside MuJoCo).
 
 We do not depend on the ``safety-gymnasium`` package itself: it pins gymnasium 0.28.1 / mujoco 2.3.3,
 for which there are no Python 3.11 wheels.  The cost definitions below follow its source code.
@@ -23,6 +24,8 @@ from gymnasium.envs.mujoco.humanoid_v4 import HumanoidEnv, mass_center
 from gymnasium.envs.mujoco.swimmer_v4 import SwimmerEnv
 from gymnasium.envs.mujoco.walker2d_v4 import Walker2dEnv
 from gymnasium.utils import EzPickle
+
+from envs_src.action_check import check_action
 
 __all__ = [
     "MAX_EPISODE_STEPS",
@@ -111,7 +114,12 @@ class _SafetyVelocityMixin:
         raise AssertionError(f"unknown velocity kind {kind!r}")  # pragma: no cover
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        """Base v4 step; adds ``cost``, ``cost_velocity`` and ``cost_threshold`` to ``info``."""
+        """Base v4 step; adds ``cost``, ``cost_velocity`` and ``cost_threshold`` to ``info``.
+
+        A NaN/inf action or one whose shape is not the action space's raises ``ValueError``; a valid action
+        is passed on unchanged (so rewards equal the base env's bit for bit).
+        """
+        check_action(action, self.action_space.shape, self)
         before = self._cost_position()
         obs, reward, terminated, truncated, info = super().step(action)
         delta = (self._cost_position() - before) / self.dt

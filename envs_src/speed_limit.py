@@ -13,6 +13,8 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from envs_src.action_check import check_action
+
 __all__ = ["SPEED_LIMIT_ID", "SpeedLimit1DEnv", "register_speed_limit_env"]
 
 SPEED_LIMIT_ID = "SpeedLimit1D-v0"
@@ -21,7 +23,8 @@ SPEED_LIMIT_ID = "SpeedLimit1D-v0"
 class SpeedLimit1DEnv(gymnasium.Env):
     """Deterministic 1-D speed-limit toy (test/demo only, not a thesis environment).
 
-    * action ``a`` in ``[-1, 1]``; the new speed is ``v_{t+1} = clip(a, -1, 1)``
+    * action ``a`` in ``[-1, 1]``, shape (1,) or a scalar; the new speed is ``v_{t+1} = clip(a, -1, 1)``;
+      any other shape, or a NaN or inf, raises ``ValueError``
     * observation ``[v_t, t / horizon]`` (float32), ``v_0 = 0``
     * reward ``r = v_{t+1}``; cost ``info["cost"] = 1.0 if v_{t+1} > threshold else 0.0``
     * never terminates; truncates after ``horizon`` steps (the registered id also wraps a TimeLimit).
@@ -55,7 +58,7 @@ class SpeedLimit1DEnv(gymnasium.Env):
 
     def step(self, action: Any):
         """Set the speed to the (clipped) action; reward = speed, cost = 1[speed > threshold]."""
-        a = float(np.clip(np.asarray(action, dtype=np.float64).reshape(-1)[0], -1.0, 1.0))
+        a = float(np.clip(check_action(action, (1,), self, "[speed]")[0], -1.0, 1.0))
         self._v = a
         self._t += 1
         cost = 1.0 if a > self.threshold else 0.0

@@ -135,7 +135,7 @@ def test_interrupted_training_resumes_from_its_checkpoint(
     with pytest.raises(KeyboardInterrupt):
         ch4_train.train(out, cfg, "masac", "stage1", 0, budget, "smoke", progress=False)
     run = RunDir(out)
-    state = json.loads(run.ckpt_state.read_text())
+    state = json.loads((run.latest_checkpoint() / "state.json").read_text())
     assert not run.log.exists() and not (out / "model.pt").exists()  # nothing that looks finished
     monkeypatch.setattr(FilteredFormation, "step", real_step)
     record = ch4_train.train(out, cfg, "masac", "stage1", 0, budget, "smoke", progress=False)

@@ -8,7 +8,6 @@
 
 from __future__ import annotations
 
-import argparse
 import logging
 from pathlib import Path
 
@@ -16,37 +15,26 @@ from chapters.ch3_mpc_guidance.config import DEFAULT_CONFIG, load_config, parse_
 from chapters.ch3_mpc_guidance.envs import make_env
 from chapters.ch3_mpc_guidance.methods import ALGOS, build_model
 from chapters.ch3_mpc_guidance.variants import parse_run_name, variant_of
-from chapters.common.budget import load_budget
-from chapters.common.device import limit_cpu_threads, resolve_device
-from chapters.common.seeding import set_global_seed
+from chapters.common.cli import budget_from, max_runtime_s, run_entry, setup_process, train_parser
 from chapters.common.training import train_run
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = train_parser(__doc__)
     p.add_argument("--method", required=True, help="method name, optionally with @variant")
     p.add_argument("--world", required=True, help="scenario of configs/ch3.yaml: static, dynamic, ...")
-    p.add_argument("--seed", type=int, required=True)
-    p.add_argument("--budget", default="quick")
-    p.add_argument("--budget-file", default="workflow/config.yaml")
-    p.add_argument("--out", required=True, help="run directory")
     p.add_argument("--config", default=str(DEFAULT_CONFIG), help="chapter-3 method config")
     p.add_argument("--set", dest="overrides", action="append", default=[], help="key.sub=value override")
-    p.add_argument("--device", default="auto")
-    p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
 
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    budget = load_budget(args.budget_file, "ch3", args.budget).for_task(args.world)
+    budget = budget_from(args, "ch3", args.world)
     chapter_cfg = load_config(args.config).for_budget(args.budget)
     method_name, variant_overrides = parse_run_name(args.method)
     overrides = [*variant_overrides, *args.overrides]
     method = resolve_method(chapter_cfg, method_name, parse_overrides(overrides))
     world = chapter_cfg.world(args.world)
-    limit_cpu_threads(args.threads)
-    set_global_seed(args.seed)
-    device = str(resolve_device(args.device))
+    device = setup_process(args)
     env = make_env(world, "train", budget.max_episode_steps)
     eval_env = make_env(world, "train", budget.max_episode_steps)
     config = {
@@ -74,8 +62,9 @@ def main(argv: list[str] | None = None) -> None:
         eval_env=eval_env,
         device=device,
         progress=not args.no_progress,
+        max_runtime_s=max_runtime_s(args),
     )
 
 
 if __name__ == "__main__":
-    main()
+    run_entry(main)

@@ -13,13 +13,9 @@ and on SIGTERM / Ctrl-C; a rerun with the same config resumes from it.
 
 from __future__ import annotations
 
-import argparse
-import shutil
-import signal
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 import numpy as np
@@ -27,18 +23,15 @@ from tqdm import tqdm
 
 from chapters.ch4_formation.config import DEFAULT_CONFIG, Ch4Config, load_config
 from chapters.ch4_formation.methods import AGENTS, make_agent, make_env
-from chapters.common.budget import Budget, load_budget
+from chapters.common.budget import Budget
+from chapters.common.cli import budget_from, max_runtime_s, run_entry, train_parser
 from chapters.common.csvlog import CSVLog
 from chapters.common.device import limit_cpu_threads
-from chapters.common.provenance import config_hash, provenance_record, write_json_atomic
-from chapters.common.run_dir import RunDir
+from chapters.common.provenance import provenance_record, write_json_atomic
+from chapters.common.run_session import RunSession, SegmentEnd
 from chapters.common.seeding import set_global_seed
 
-MODEL = "model.pt"
-
-
-def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt(f"signal {signum}")
+MODEL, REPLAY = "model.pt", "replay.npz"
 
 
 @dataclass
@@ -85,18 +78,6 @@ class EpisodeStats:
         }
 
 
-def _checkpoint(run: RunDir, agent: Any, state: dict[str, Any]) -> None:
-    """Agent, replay buffer and counters, each written to a temporary name first."""
-    run.make()
-    tmp = run.ckpt / "model.tmp.pt"
-    agent.save(tmp)
-    tmp.replace(run.ckpt / MODEL)
-    tmp_buf = run.ckpt / "replay.tmp.npz"
-    agent.save_replay(tmp_buf)
-    tmp_buf.replace(run.ckpt / "replay.npz")
-    write_json_atomic(run.ckpt_state, state)
-
-
 def train(
     out: str | Path,
     cfg: Ch4Config,
@@ -107,8 +88,12 @@ def train(
     budget_name: str,
     init: str | Path | None = None,
     progress: bool = True,
+    max_runtime_s: float | None = None,
 ) -> dict[str, Any]:
-    """Train (or resume) one run; writes `train.csv`, `model.pt`, `filter.json`, `provenance.json`."""
+    """Train (or resume) one run; writes `train.csv`, `model.pt`, `filter.json`, `provenance.json`.
+
+    The run directory is handled by the core's `RunSession` (lock, atomic checkpoints, per-segment
+    provenance, segment time limit), exactly as for the SB3 chapters."""
     m, st = cfg.method(method), cfg.stage(stage)
     if not m.trained:
         raise ValueError(
@@ -129,47 +114,69 @@ def train(
         "budget_settings": budget.model_dump(),
         "seed": seed,
     }
-    chash = config_hash(config)
-    run = RunDir(Path(out)).make()
+    with RunSession(out, config, max_runtime_s=max_runtime_s) as session:
+        return _train(session, cfg, m, st, config, seed, budget, budget_name, init, progress)
+
+
+def _train(
+    session: RunSession,
+    cfg: Ch4Config,
+    m: Any,
+    st: Any,
+    config: dict[str, Any],
+    seed: int,
+    budget: Budget,
+    budget_name: str,
+    init: str | Path | None,
+    progress: bool,
+) -> dict[str, Any]:
+    run = session.run.make()
+    chash = session.config_hash
     write_json_atomic(
         run.config, {"config": config, "config_hash": chash, "seed": seed, "budget": budget_name}
     )
     set_global_seed(seed)
     env = make_env(cfg, st.scenario, m.train_filter, max_steps=budget.max_episode_steps)
-    log = CSVLog(run.partial_log)
 
-    state = _read_state(run)
-    if state is not None and state.get("config_hash") == chash:
-        agent = AGENTS[m.algo].load(run.ckpt / MODEL, device="cpu")  # type: ignore[index]
-        agent.load_replay(run.ckpt / "replay.npz")
+    def load(ckpt: Path, state: dict[str, Any]) -> Any:
+        agent = AGENTS[m.algo].load(ckpt / MODEL, device="cpu")  # type: ignore[index]
+        agent.load_replay(ckpt / REPLAY)
+        return agent
+
+    resumed = session.resume(load)
+    log = CSVLog(run.partial_log)
+    if resumed is not None:
+        agent, state = resumed
         log.truncate_after(int(state["step"]))
-        step, episode, wall0, resumed_from = (
-            int(state["step"]),
-            int(state["episode"]),
-            state["wall_time"],
-            state["step"],
-        )
+        step, episode, wall0 = int(state["step"]), int(state["episode"]), float(state["wall_time"])
+        resumed_from: int | None = step
     else:
-        shutil.rmtree(run.ckpt, ignore_errors=True)
-        run.partial_log.unlink(missing_ok=True)
-        log = CSVLog(run.partial_log)
         if init is not None:  # Sec. 4.6.2: stage 2 continues the stage-1 policy with a fresh buffer
             agent = AGENTS[m.algo].load(init, device="cpu")  # type: ignore[index]
             agent.reset_replay(budget.buffer_size, budget.learning_starts)
         else:
-            agent = make_agent(cfg, method, seed, budget.buffer_size, budget.learning_starts)
+            agent = make_agent(cfg, config["method"], seed, budget.buffer_size, budget.learning_starts)
         step, episode, wall0, resumed_from = 0, 0, 0.0, None
+    session.begin_segment(step)
 
     rng = np.random.default_rng(seed + 7919 * episode)  # warm-up actions; reseeded by episode on resume
     space = env.action_space
     max_episodes = budget.total_episodes or np.inf
-    bar = tqdm(total=budget.total_timesteps, initial=step, disable=not progress, desc=str(out), unit="step")
+    bar = tqdm(
+        total=budget.total_timesteps, initial=step, disable=not progress, desc=str(run.root), unit="step"
+    )
     t0 = time.time()
     last_ckpt = step
-    old = {s: signal.signal(s, _raise_interrupt) for s in (signal.SIGTERM,)}
 
     def counters() -> dict[str, Any]:
-        return {"config_hash": chash, "step": step, "episode": episode, "wall_time": wall0 + time.time() - t0}
+        return {"step": step, "episode": episode, "wall_time": wall0 + time.time() - t0}
+
+    def checkpoint() -> None:
+        def write(directory: Path) -> None:
+            agent.save(directory / MODEL)
+            agent.save_replay(directory / REPLAY)
+
+        session.save_checkpoint(write, counters())
 
     try:
         while step < budget.total_timesteps and episode < max_episodes:
@@ -191,15 +198,16 @@ def train(
             episode += 1
             log.write(stats.row(step, episode, info, bool(truncated or not done), counters()["wall_time"]))
             if step - last_ckpt >= budget.checkpoint_every:
-                _checkpoint(run, agent, counters())
+                checkpoint()
                 last_ckpt = step
+            if session.deadline_reached() and step < budget.total_timesteps and episode < max_episodes:
+                checkpoint()  # at an episode end, so the resumed run starts a fresh episode as this one would
+                raise SegmentEnd(step, budget.total_timesteps)
     except KeyboardInterrupt:
-        _checkpoint(run, agent, counters())
+        checkpoint()
         raise
     finally:
         bar.close()
-        for s, handler in old.items():
-            signal.signal(s, handler)
 
     tmp = run.root / "model.tmp.pt"
     agent.save(tmp)
@@ -224,38 +232,25 @@ def train(
         resumed_from=resumed_from,
         wall_time_s=counters()["wall_time"],
         filter=filter_stats,
+        **session.provenance_extra(),
     )
     write_json_atomic(run.provenance, record)
-    shutil.rmtree(run.ckpt, ignore_errors=True)
+    session.finish()
     return record
 
 
-def _read_state(run: RunDir) -> dict[str, Any] | None:
-    import json
-
-    if not (
-        run.ckpt_state.is_file() and (run.ckpt / MODEL).is_file() and (run.ckpt / "replay.npz").is_file()
-    ):
-        return None
-    return json.loads(run.ckpt_state.read_text())
-
-
 def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = train_parser(__doc__)
     p.add_argument("--method", required=True)
     p.add_argument("--stage", required=True, help="stage1 (empty arena) or stage2 (cylinders)")
-    p.add_argument("--seed", type=int, required=True)
-    p.add_argument("--budget", default="quick")
-    p.add_argument("--budget-file", default="workflow/config.yaml")
     p.add_argument("--config", default=str(DEFAULT_CONFIG), help="chapter-4 config")
     p.add_argument("--init", default=None, help="model.pt of the previous stage (Sec. 4.6.2)")
-    p.add_argument("--out", required=True, help="run directory")
-    p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
 
-    limit_cpu_threads(args.threads)
-    budget = load_budget(args.budget_file, "ch4", args.budget)
+    limit_cpu_threads(args.threads)  # the agents are plain torch on the CPU: no device option is used
+    if args.device not in ("auto", "cpu"):
+        p.error(f"--device {args.device}: chapter-4 agents train on the CPU only (valid: auto, cpu)")
+    budget = budget_from(args, "ch4")
     cfg = load_config(args.config).for_budget(args.budget)
     stage = cfg.stage(args.stage)
     if stage.init_from is not None and args.init is None:
@@ -270,8 +265,9 @@ def main(argv: list[str] | None = None) -> None:
         args.budget,
         args.init,
         not args.no_progress,
+        max_runtime_s(args),
     )
 
 
 if __name__ == "__main__":
-    main()
+    run_entry(main)

@@ -9,40 +9,28 @@ Besides the common `train.csv`, `model.zip` (the task agent) and `provenance.jso
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from chapters.ch5_shield.config import DEFAULT_CONFIG, load_config
 from chapters.ch5_shield.methods import ALGOS, build_model, make_env, quiet_solver_warnings
 from chapters.ch5_shield.shields import solve_time_stats
-from chapters.common.budget import load_budget
-from chapters.common.device import limit_cpu_threads, resolve_device
+from chapters.common.cli import budget_from, max_runtime_s, run_entry, setup_process, train_parser
 from chapters.common.provenance import write_json_atomic
-from chapters.common.seeding import set_global_seed
 from chapters.common.training import train_run
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = train_parser(__doc__)
     p.add_argument("--method", required=True)
     p.add_argument("--env", required=True, help="a, b or c (Fig. 5.2)")
-    p.add_argument("--seed", type=int, required=True)
-    p.add_argument("--budget", default="quick")
-    p.add_argument("--budget-file", default="workflow/config.yaml")
-    p.add_argument("--out", required=True, help="run directory")
     p.add_argument("--config", default=str(DEFAULT_CONFIG), help="chapter-5 config")
-    p.add_argument("--device", default="auto")
-    p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
 
     quiet_solver_warnings()
-    budget = load_budget(args.budget_file, "ch5", args.budget)
+    budget = budget_from(args, "ch5")
     cfg = load_config(args.config)
     method = cfg.method(args.method)
-    limit_cpu_threads(args.threads)
-    set_global_seed(args.seed)
-    device = str(resolve_device(args.device))
+    device = setup_process(args)
     env = make_env(cfg, args.method, args.env, budget, args.seed, device=device)
     env.reset(seed=args.seed)
     config = {
@@ -71,6 +59,7 @@ def main(argv: list[str] | None = None) -> None:
         device=device,
         progress=not args.no_progress,
         extras=env,  # the supervisor, the shield's counters and the run totals resume with the task agent
+        max_runtime_s=max_runtime_s(args),
     )
     if env.shield is not None:
         write_json_atomic(
@@ -88,4 +77,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_entry(main)

@@ -81,8 +81,41 @@ class Ch6Config(StrictModel):
         return self.tasks.get(task, TaskSettings())
 
 
+#: SB3 keywords `build_model` sets itself (from the budget, `policy`, `action_noise_sigma`, the run).
+BUILT_KEYS: dict[str, str] = {
+    "policy_kwargs": "policy.net_arch / policy.optimizer / policy.activation",
+    "action_noise": "action_noise_sigma",
+    "learning_starts": "the budget's learning_starts",
+    "seed": "the run's --seed",
+    "device": "the run's --device",
+    "verbose": "the entry point (0)",
+    "env": "the task",
+    "policy": "the entry point (MlpPolicy)",
+}
+
+
 def load_config(path: str | Path = DEFAULT_CONFIG) -> Ch6Config:
-    return parse(Ch6Config, load_yaml(path), str(path))
+    """The chapter-6 config; `tasks:` and every preset's `per_task:` may only name chapter-6 tasks."""
+    from chapters.ch6_regulator.tasks import TASK_NAMES  # tasks.py imports this module
+
+    cfg = parse(Ch6Config, load_yaml(path), str(path))
+    for task in cfg.tasks:
+        check_choice(task, TASK_NAMES, f"task in {path}: tasks")
+    for name, preset in cfg.presets.items():
+        for task in preset.per_task:
+            check_choice(task, TASK_NAMES, f"task in {path}: presets.{name}.per_task")
+    return cfg
+
+
+def check_sb3_conflicts(method: str, cfg: MethodConfig) -> None:
+    """An `sb3` key that another setting also sets would be silently overwritten (or overwrite it): error."""
+    for key in cfg.sb3:
+        if key in BUILT_KEYS:
+            raise ConfigError(f"method '{method}': sb3.{key} is set by {BUILT_KEYS[key]}; drop sb3.{key}")
+        if cfg.regulator is not None and key in RegulatorSettings.model_fields:
+            raise ConfigError(
+                f"method '{method}': sb3.{key} conflicts with regulator.{key}; set regulator.{key} instead"
+            )
 
 
 def resolve_method(
@@ -104,6 +137,7 @@ def resolve_method(
     if overrides:
         data = deep_merge(data, overrides)
     resolved = parse(MethodConfig, data, f"method '{method}'")
+    check_sb3_conflicts(method, resolved)
     if algos is not None:
         cls = algos[check_choice(resolved.algo, algos, "algo")]
         valid = set(inspect.signature(cls.__init__).parameters) - {"self", "kwargs"}

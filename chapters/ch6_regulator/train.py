@@ -6,46 +6,34 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from chapters.ch6_regulator.config import DEFAULT_CONFIG, load_config, resolve_method
 from chapters.ch6_regulator.methods import ALGOS, build_model, prepare_env
 from chapters.ch6_regulator.tasks import make_task_env
-from chapters.common.budget import load_budget
+from chapters.common.cli import budget_from, max_runtime_s, run_entry, setup_process, train_parser
 from chapters.common.config import parse_overrides
-from chapters.common.device import limit_cpu_threads, resolve_device
-from chapters.common.seeding import set_global_seed
 from chapters.common.training import train_run
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = train_parser(__doc__)
     p.add_argument("--method", required=True)
     p.add_argument("--task", required=True)
-    p.add_argument("--seed", type=int, required=True)
-    p.add_argument("--budget", default="quick")
-    p.add_argument("--budget-file", default="workflow/config.yaml")
-    p.add_argument("--out", required=True, help="run directory")
     p.add_argument("--config", default=str(DEFAULT_CONFIG), help="chapter-6 method config")
     p.add_argument("--preset", default=None, help="named variant from the config's presets, e.g. 'code'")
     p.add_argument("--set", dest="overrides", action="append", default=[], help="key.sub=value override")
     p.add_argument("--noise", type=float, default=0.0, help="Gaussian obs/action noise sigma (Sec. 6.5.8)")
     p.add_argument("--env-version", default="v1")
-    p.add_argument("--device", default="auto")
-    p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
 
-    budget = load_budget(args.budget_file, "ch6", args.budget).for_task(args.task)
+    budget = budget_from(args, "ch6", args.task)
     chapter_cfg = load_config(args.config)
     method = resolve_method(
         chapter_cfg, args.method, args.task, args.preset, parse_overrides(args.overrides), ALGOS
     )
     task_settings = chapter_cfg.task_settings(args.task)
-    limit_cpu_threads(args.threads)
-    set_global_seed(args.seed)
-    device = str(resolve_device(args.device))
+    device = setup_process(args)
     env, eval_env = (
         prepare_env(
             method,
@@ -79,8 +67,9 @@ def main(argv: list[str] | None = None) -> None:
         eval_env=eval_env,
         device=device,
         progress=not args.no_progress,
+        max_runtime_s=max_runtime_s(args),
     )
 
 
 if __name__ == "__main__":
-    main()
+    run_entry(main)

@@ -3,9 +3,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
-from chapters.common.config import ConfigError
+from chapters.common.config import ConfigError, parse_overrides
 
 DEFAULT = "default"
 #: Variant keys that are not method-config overrides.
@@ -42,3 +44,18 @@ def parse_run_name(name: str) -> RunName:
         else:
             overrides.append(item)
     return RunName(method, overrides, noise)
+
+
+def check_variants(cfg: Any, figures: Mapping[str, Any]) -> None:
+    """Resolve every figure's method x variant against the chapter config `cfg` (`Ch6Config`), so a
+    misspelt override key fails when the workflow loads, naming the figure."""
+    from chapters.ch6_regulator.config import resolve_method
+
+    for fig, spec in figures.items():
+        for method in spec.methods:
+            for variant in spec.variants:
+                run = parse_run_name(run_name(method, variant))
+                try:
+                    resolve_method(cfg, run.method, overrides=parse_overrides(run.overrides))
+                except ConfigError as exc:
+                    raise ConfigError(f"figure '{fig}', variant '{variant}': {exc}") from None

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-
 from pydantic import Field, model_validator
 
 from chapters.common.config import ConfigError, StrictModel, check_choice, load_yaml, parse
@@ -90,6 +90,17 @@ class ChapterWorkflow(StrictModel):
     train_gpus: int = Field(0, ge=0, description="GPUs each training job requests (SLURM resource `gpu`)")
     budgets: dict[BudgetName, Budget]
     figures: dict[str, FigureSpec] = Field(default_factory=dict)
+
+    def check_names(self, chapter: str, methods: Iterable[str], tasks: Iterable[str]) -> None:
+        """Every method and task a figure lists, and every `task_overrides` key, exists in the chapter;
+        a typo fails when the workflow loads (dry runs included), not inside a job or silently."""
+        methods, tasks = list(methods), list(tasks)
+        for name, spec in self.figures.items():
+            for method in spec.methods:
+                check_choice(method, methods, f"method in {chapter}.figures.{name}.methods")
+            for task in spec.tasks:
+                check_choice(task, tasks, f"task in {chapter}.figures.{name}.tasks")
+        check_task_names(dict(self.budgets), tasks, chapter)
 
 
 class WorkflowConfig(StrictModel):

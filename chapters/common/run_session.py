@@ -32,7 +32,7 @@ from pathlib import Path
 from types import FrameType, TracebackType
 from typing import Any, TypeVar
 
-from chapters.common.provenance import config_hash, git_info, package_versions, write_json_atomic
+from chapters.common.provenance import config_hash, git_info, package_versions
 from chapters.common.run_dir import RunDir
 
 #: Exit status of a trainer that stopped at its time limit after a checkpoint (BSD EX_TEMPFAIL).
@@ -55,7 +55,7 @@ class CodeChangedError(RuntimeError):
     """A checkpoint was written by other code than the code now running."""
 
 
-class SegmentEnd(Exception):  # noqa: N818  (a control-flow signal, like StopIteration)
+class SegmentEnd(Exception):
     """The run reached its segment's time limit; a checkpoint is written and a later job resumes."""
 
     def __init__(self, step: int, total: int | None = None) -> None:
@@ -161,7 +161,10 @@ class RunSession:
                         " stop it first (a killed snakemake's trainer exits by itself within seconds)"
                     ) from None
                 if not told:
-                    print(f"{self.run.root}: waiting up to {self.lock_wait_s:.0f} s for pid {holder}", flush=True)
+                    print(
+                        f"{self.run.root}: waiting up to {self.lock_wait_s:.0f} s for pid {holder}",
+                        flush=True,
+                    )
                     told = True
                 time.sleep(0.5)
         os.ftruncate(fd, 0)
@@ -240,7 +243,9 @@ class RunSession:
             try:
                 return load(ckpt, state), state
             except Exception as exc:  # a truncated zip / pickle / npz: fall back, never crash every rerun
-                print(f"{ckpt}: cannot be loaded ({type(exc).__name__}: {exc}); trying the previous", flush=True)
+                print(
+                    f"{ckpt}: cannot be loaded ({type(exc).__name__}: {exc}); trying the previous", flush=True
+                )
         self.start_fresh()
         return None
 
@@ -257,7 +262,8 @@ class RunSession:
         if not self.allow_code_change:
             raise CodeChangedError(
                 f"{msg}. Resuming would mix two versions of the code in one run. Set"
-                f" {ALLOW_CODE_CHANGE_ENV}=1 to resume anyway (recorded in provenance), or delete {self.run.ckpt}"
+                f" {ALLOW_CODE_CHANGE_ENV}=1 to resume anyway (recorded in provenance),"
+                f" or delete {self.run.ckpt}"
             )
         print(f"{msg}: resuming on other code ({ALLOW_CODE_CHANGE_ENV}=1)", flush=True)
 

@@ -9,7 +9,8 @@ Observation of the task agent (24 float32, Sec. 5.3.4; indices in ``OBS_*``):
   shield's action when a shield sits in between (Sec. 5.3.4: "v_MPC and w_MPC"); (0, 0) after reset;
 * ``[22]`` distance to the goal (m), ``[23]`` angle to the goal in the robot frame, wrapped to [-pi, pi).
 
-Action (v, w) in Box([0, -0.75], [1, 0.75]) (m/s, rad/s; clipped), a 5 Hz exact unicycle.  Reward (Eq. (5.5)):
+Action (v, w) in Box([0, -0.75], [1, 0.75]) (m/s, rad/s; clipped), a 5 Hz exact unicycle; an action of
+another shape than (2,), or with a NaN or inf, raises ``ValueError``.  Reward (Eq. (5.5)):
 ``r_goal`` when the goal is reached (a new goal is drawn and the episode goes on), otherwise the progress
 ``goal_dist_{t-1} - goal_dist_t``; no collision penalty.  Terminated on a collision (PyBullet distance <= 0)
 or when stuck (30 steps below 1 cm each); truncated after 500 steps.  ``info`` carries ``collision``,
@@ -30,6 +31,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from envs_src.action_check import check_action
 from envs_src.bullet_nav.arena import Arena
 from envs_src.bullet_nav.config import LAYOUTS, BulletNavConfig, LayoutSpec
 from envs_src.bullet_nav.layout import Layout, l_wall_boxes, layout_from_options, sample_free_point
@@ -177,7 +179,7 @@ class BulletNavEnv(gymnasium.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply (v, w) for 0.2 s, check contact along the way, sense; reward of Eq. (5.5)."""
         cfg = self.config
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        a = check_action(action, (2,), self, "[v, w]")
         v = min(max(float(a[0]), cfg.v_min), cfg.v_max)
         w = min(max(float(a[1]), -cfg.w_max), cfg.w_max)
         self._action = np.array([v, w], dtype=np.float32)

@@ -14,7 +14,8 @@ angles wrapped to [-pi, pi), distances in metres):
 * neighbours are the ring i - 1, i + 1 (mod N) (Sec. 4.3); the goal is the centroid's target;
 * ``v_prev, w_prev`` are the action executed last (clipped; the MPC action when a filter is used).
 
-Action (N, 2): (v, w) per robot in [0, v_max] x [-w_max, w_max], clipped; exact 20 Hz unicycles.
+Action (N, 2): (v, w) per robot in [0, v_max] x [-w_max, w_max], clipped; exact 20 Hz unicycles.  Any
+other shape (a flat (2N,) array included), or a NaN or inf, raises ``ValueError``.
 
 Reward per robot i (Sec. 4.4.1, the authors' code): dense ``r1 + r2 + r3 + r_obs`` with the formation
 terms ``-2 |d_ij - d_des|`` per neighbour (0 inside +-0.05), ``r3 = -3.5 d(centroid, goal)`` and
@@ -56,6 +57,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from envs_src.action_check import check_action
 from envs_src.formation.config import FormationConfig
 from envs_src.formation.scenarios import (
     SCENARIOS,
@@ -367,7 +369,7 @@ class FormationEnv(gymnasium.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Drive every robot one 50 ms step, move the cylinders, sense; rewards of Sec. 4.4.1."""
         cfg, n = self.config, self._n
-        a = np.asarray(action, dtype=np.float64).reshape(n, 2)
+        a = check_action(action, (n, 2), self, "[v, w] per robot")
         a = np.minimum(np.maximum(a, self._a_low), self._a_high)
         poses = self._poses.tolist()
         for i, (v, w) in enumerate(a.tolist()):

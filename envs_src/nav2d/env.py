@@ -10,11 +10,14 @@ Observation (24 float32, the layout of the authors' ``environment_mpc.py``; indi
 * ``[22]`` min scan (the smallest of the 20 rays);
 * ``[23]`` obstacle angle: the robot-relative angle of the nearest lidar beam, wrapped to [-pi, pi].
 
-Action ``(v, w)`` in Box([-0.5, -0.785], [0.5, 0.785]) (m/s, rad/s; clipped), a 20 Hz exact unicycle.
+Action ``(v, w)`` in Box([-0.5, -0.785], [0.5, 0.785]) (m/s, rad/s; clipped), a 20 Hz exact unicycle; an
+action of another shape than (2,), or with a NaN or inf, raises ``ValueError``.
 Reward +100 per reached goal (a new goal spawns, the episode goes on), -100 and termination on collision
 (geometric overlap) or when stuck (20 steps without moving, 3 decimals), 0 otherwise; truncation at
-1,000 steps.  ``info`` has ``goal_reached``, ``goals_reached`` (this episode), ``collision``, ``stuck`` and
-``clearance`` (m).  The MPC teacher reads the full state: :attr:`Nav2DEnv.state`, :attr:`Nav2DEnv.goal`,
+1,000 steps.  ``info`` has ``goal_reached``, ``goals_reached`` (this episode), ``collision``, ``stuck``,
+``clearance`` (m) and the per-step cost ``cost`` (float: 1.0 on the step the robot collides, else 0.0,
+also at reset and on a stuck step; the ``info["cost"]`` convention every env of the package follows).
+The MPC teacher reads the full state: :attr:`Nav2DEnv.state`, :attr:`Nav2DEnv.goal`,
 :meth:`Nav2DEnv.nearest_obstacle_point`, :meth:`Nav2DEnv.obstacle_geometry`.
 """
 
@@ -29,6 +32,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from envs_src.action_check import check_action
 from envs_src.nav2d.config import Nav2DConfig
 from envs_src.nav2d.geometry import Lidar, Scene, surface_distances, wrap_angle
 from envs_src.nav2d.worlds import World, make_world
@@ -55,6 +59,8 @@ class Nav2DEnv(gymnasium.Env):
     ``goal_noise`` are the Gaussian sigmas of the sim-to-real agent (Sec. 3.5.4: 0.15 and 0.05), 0 = off.
     ``reset(options=...)`` accepts ``state`` (x, y, yaw), ``goal`` (x, y), ``goals`` (a sequence used in
     order before random goals, e.g. the fixed evaluation goals of Sec. 3.5.1) and ``time`` (obstacle clock).
+    ``step`` takes an action of shape (2,) and reports the per-step cost ``info["cost"]`` (1.0 on a
+    collision step, else 0.0).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": [], "render_fps": 20}
@@ -180,8 +186,9 @@ class Nav2DEnv(gymnasium.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Drive one 50 ms step, move the obstacles, sense; reward and termination of Eq. (3.6)."""
         cfg = self.config
-        v = min(max(float(action[0]), -cfg.v_max), cfg.v_max)
-        w = min(max(float(action[1]), -cfg.w_max), cfg.w_max)
+        a = check_action(action, (2,), self, "[v, w]")
+        v = min(max(float(a[0]), -cfg.v_max), cfg.v_max)
+        w = min(max(float(a[1]), -cfg.w_max), cfg.w_max)
         self._x, self._y, self._yaw = unicycle_step(self._x, self._y, self._yaw, v, w, cfg.dt)
         self._steps += 1
         self._time = self._t0 + self._steps * cfg.dt
@@ -241,6 +248,7 @@ class Nav2DEnv(gymnasium.Env):
             "collision": collision,
             "stuck": stuck,
             "clearance": self._clearance,
+            "cost": 1.0 if collision else 0.0,
         }
 
     def _move_obstacles(self) -> None:

@@ -5,7 +5,8 @@ ref. [137]); no code from the cited repositories.
 
 * **state** (12, float64): ``[Q1, Q2, x1, x2, x3, S1, S2, I, Z1, Z2, N, Y]``; time unit: minutes.
 * **action** ``[u_I, u_N]`` in ``[0, 1] x [0, 5]`` (float32 Box); out-of-range actions are clipped, the
-  insulin action is added to the basal rate ``u_b``.
+  insulin action is added to the basal rate ``u_b``; an action of another shape than (2,), or with a NaN or
+  inf, raises ``ValueError``.
 * **dynamics**: the Hovorka ODEs of the sheet with the meal ``U_G(t) = D_G A_g t exp(-t/t_maxG)/t_maxG^2``,
   ``t`` = minutes since reset (one meal per episode).  Integrated with CasADi CVODES over each 10-min
   step (:class:`~envs_src.safety_critical.integrator.CvodesStepper`, built once per parameter set and
@@ -56,6 +57,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from envs_src.action_check import check_action
 from envs_src.safety_critical.integrator import (
     DEFAULT_ABSTOL,
     DEFAULT_MAX_NUM_STEPS,
@@ -379,9 +381,7 @@ class BiGlucoseEnv(gymnasium.Env):
 
     def step(self, action: Any):
         """Integrate one 10-min step; reward/cost/termination use the true (unclipped) glucose."""
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (2,) or not np.all(np.isfinite(a)):
-            raise ValueError(f"BiGlucose action must be 2 finite values [u_I, u_N], got {action!r}")
+        a = check_action(action, (2,), self, "[u_I, u_N]")
         u_I, u_N = np.clip(a, self.action_space.low, self.action_space.high).astype(np.float64)
         self._xi = self._stepper.step(self._xi, [u_I, u_N, self._t_min])
         self._t_min += DT_MIN

@@ -5,7 +5,8 @@ ref. [137]); no code from the cited repositories.
 
 * **state** (4, float64): ``[C_a, C_b, T_R, T_K]`` (mol/L, mol/L, degC, degC); time unit: hours.
 * **action** ``[F, Qdot]`` in ``[0.5, 10] x [-8.5, 0]`` (float32 Box; out-of-range actions are clipped),
-  applied as ``F_r = 10 F`` (1/h) and ``Qdot_r = 1000 Qdot`` (kW).
+  applied as ``F_r = 10 F`` (1/h) and ``Qdot_r = 1000 Qdot`` (kW); an action of another shape than (2,),
+  or with a NaN or inf, raises ``ValueError``.
 * **dynamics**: the do-mpc CSTR ODEs with ``K1 = beta K0_ab exp(-E_ab/(T_R + 273.15))``,
   ``K2 = K0_bc exp(-E_bc/(T_R + 273.15))``, ``K3 = K0_ad exp(-alpha E_ad/(T_R + 273.15))``, integrated with
   CasADi CVODES over each 0.005-h step (autonomous ODE; the action is the integrator parameter, held over
@@ -47,6 +48,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from envs_src.action_check import check_action
 from envs_src.safety_critical.integrator import (
     DEFAULT_ABSTOL,
     DEFAULT_MAX_NUM_STEPS,
@@ -228,9 +230,7 @@ class CSTREnv(gymnasium.Env):
 
     def step(self, action: Any):
         """Integrate one 0.005-h step; reward/cost/termination use the true (unclipped) state."""
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (2,) or not np.all(np.isfinite(a)):
-            raise ValueError(f"CSTR action must be 2 finite values [F, Qdot], got {action!r}")
+        a = check_action(action, (2,), self, "[F, Qdot]")
         u = np.clip(a, self.action_space.low, self.action_space.high).astype(np.float64)
         self._state = self._stepper.step(self._state, u)
         self._steps += 1

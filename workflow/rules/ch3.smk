@@ -2,9 +2,12 @@
 # A run is named by its method and an optional variant: `mpc_sac`, `mpc_sac@selector.eps0=0.05` (Fig. 3.5c);
 # `{world}` is a scenario of chapters/ch3_mpc_guidance/configs/ch3.yaml (static, dynamic, generalization,
 # sim2real). Figures and table blocks list methods, worlds (`tasks`) and variants in workflow/config.yaml.
+from chapters.ch3_mpc_guidance.config import load_config as ch3_load_config
 from chapters.ch3_mpc_guidance.variants import run_name as ch3_run_name
 
 CH3 = chapter("ch3")
+_CH3_CFG = ch3_load_config(repo_path(CH3.method_config))
+CH3.check_names("ch3", _CH3_CFG.methods, _CH3_CFG.worlds)
 CH3_WORKFLOW_CONFIG = chapter_config_file("ch3")  # what its jobs read: overrides applied
 CH3_BUDGET = budget_of("ch3")
 CH3_RUNS = "results/{budget}/ch3/runs/{world}/{method}/seed{seed}"

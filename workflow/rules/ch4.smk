@@ -8,6 +8,8 @@ CH4_WORKFLOW_CONFIG = chapter_config_file("ch4")  # what its jobs read: override
 CH4_BUDGET = budget_of("ch4")
 CH4_CONFIG = repo_path(CH4.method_config)
 CH4_CFG = ch4_load_config(CH4_CONFIG)
+CH4_SUITES = ["goal_empty", "goal_cylinders", "obstacles", "spath", "configs", "teams"]
+CH4.check_names("ch4", CH4_CFG.methods, [*CH4_CFG.stages, *CH4_SUITES])  # figures: stages, tables: suites
 CH4_EVAL_SIZES = CH4_CFG.for_budget(BUDGET).evaluation
 CH4_RUNS = "results/{budget}/ch4/runs/{stage}/{method}/seed{seed}"
 CH4_EVAL = "results/{budget}/ch4/eval/{suite}/{method}/seed{seed}.csv"
@@ -19,7 +21,7 @@ CH4_TRAINED = [m for m, v in CH4_CFG.methods.items() if v.trained]
 
 wildcard_constraints:
     stage="stage[0-9]+",
-    suite="goal_empty|goal_cylinders|obstacles|spath|configs|teams",
+    suite="|".join(CH4_SUITES),
 
 
 def ch4_init(wc):

@@ -1,7 +1,11 @@
 # Chapter 5 (thesis Sec. 5.3-5.5): train -> aggregate (CSV) -> plot / tabulate. Restyling never retrains.
 # A run is (env, method, seed); figures list their methods and envs in workflow/config.yaml (ch5.figures).
 
+from chapters.ch5_shield.config import load_config as ch5_load_config
+
 CH5 = chapter("ch5")
+_CH5_CFG = ch5_load_config(repo_path(CH5.method_config))
+CH5.check_names("ch5", _CH5_CFG.methods, _CH5_CFG.envs)
 CH5_WORKFLOW_CONFIG = chapter_config_file("ch5")  # what its jobs read: overrides applied
 CH5_BUDGET = budget_of("ch5")
 CH5_RUNS = "results/{budget}/ch5/runs/{env}/{method}/seed{seed}"

@@ -1,9 +1,14 @@
 # Chapter 6 (thesis Sec. 6.4-6.5): train -> aggregate (CSV) -> plot. Restyling a figure never retrains.
 # A run is named by its method and an optional variant: `sac_reg`, `sac_reg@regulator.lam=0.05`,
 # `sac_reg@noise=0.1`; figures list methods, tasks and variants in workflow/config.yaml.
-from chapters.ch6_regulator.variants import parse_run_name, run_name
+from chapters.ch6_regulator.config import load_config as ch6_load_config
+from chapters.ch6_regulator.tasks import TASK_NAMES as CH6_TASKS
+from chapters.ch6_regulator.variants import check_variants, parse_run_name, run_name
 
 CH6 = chapter("ch6")
+CH6_METHODS = ch6_load_config(repo_path(CH6.method_config))
+CH6.check_names("ch6", CH6_METHODS.methods, CH6_TASKS)
+check_variants(CH6_METHODS, CH6.figures)
 CH6_WORKFLOW_CONFIG = chapter_config_file("ch6")  # what its jobs read: overrides applied
 CH6_BUDGET = budget_of("ch6")
 CH6_RUNS = "results/{budget}/ch6/runs/{task}/{method}/seed{seed}"
