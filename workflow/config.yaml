@@ -1,12 +1,26 @@
 # Workflow config: the budget level in force and, per chapter, its budget levels and figure contents.
 # Select a level with `--config budget=smoke|quick|paper` (quick is the default).
 budget: quick
+# On a cluster whose partition caps a job's time, set max_job_minutes (e.g. 1440): runs longer than that
+# train in segments, each checkpointing segment_margin_minutes before its limit; the next job resumes.
+max_job_minutes: null
+segment_margin_minutes: 10
 
 chapters:
   ch6:
     method_config: chapters/ch6_regulator/configs/ch6.yaml
     env_version: v1                      # the thesis uses Safety*Velocity-v1 (Sec. 6.5.7)
     train_gpus: 0                        # set 1 on a GPU cluster; runs use the GPU when present (device=auto)
+    train_steps_per_s:                   # slowest env steps/s measured here per run (README runtimes, load ~4);
+      default: 15                        # the SLURM runtime request is 2x steps / rate
+      sac_reg: 10                        # quick: up to 15 min for 10k steps on the shared machine
+      sac_reg_scalar: 10
+      td3_reg: 11
+      seditor: 7                         # quick: up to 23 min for 10k steps on the shared machine
+      ppo_pid: 50                        # on-policy runs: under 3 min for 10k steps
+      simmer: 50
+      respo: 50
+      srcpo: 50                          # 79-100 s for 10k steps idle; halved for a loaded node
     budgets:
       smoke:                             # CI: every method x task runs end to end in seconds
         total_timesteps: 300
@@ -75,6 +89,7 @@ chapters:
     method_config: chapters/ch3_mpc_guidance/configs/ch3.yaml
     env_version: v0                      # the Nav2D*-v0 worlds (envs_src/nav2d)
     train_gpus: 0                        # small MLPs and a CPU-bound MPC: a GPU brings little here
+    train_steps_per_s: {default: 40}     # SAC / MPC_SAC: 41-52 env steps/s measured here (README runtimes)
     budgets:                             # env steps; an episode is at most 1,000 steps (Sec. 3.5.1)
       smoke:                             # CI: every method x world x code path in a few minutes
         total_timesteps: 300
@@ -131,6 +146,7 @@ chapters:
     method_config: chapters/ch5_shield/configs/ch5.yaml
     env_version: v0                      # the BulletNav*-v0 arenas (envs_src/bullet_nav)
     train_gpus: 0                        # small MLPs and a CPU-bound MPC shield: a GPU brings little here
+    train_steps_per_s: {default: 8}      # ours 13.7, SAC 47 env steps/s measured here (README runtimes)
     budgets:
       smoke:                             # CI: every method x env x code path end to end in ~3 minutes on 2 cores
         total_timesteps: 300
@@ -176,6 +192,7 @@ chapters:
     method_config: chapters/ch4_formation/configs/ch4.yaml
     env_version: v0                      # the Formation*-v0 scenarios (envs_src/formation)
     train_gpus: 0                        # small networks and a CPU-bound MPC filter: a GPU brings little here
+    train_steps_per_s: {default: 5}      # ATT ~6 env steps/s after the warm-up (README runtimes)
     budgets:                             # per training stage (Sec. 4.6.2: two stages); one CSV row per episode
       smoke:                             # CI: every method x stage x suite end to end in a few minutes
         total_timesteps: 300

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
@@ -90,6 +91,16 @@ class ChapterWorkflow(StrictModel):
     train_gpus: int = Field(0, ge=0, description="GPUs each training job requests (SLURM resource `gpu`)")
     budgets: dict[BudgetName, Budget]
     figures: dict[str, FigureSpec] = Field(default_factory=dict)
+    train_steps_per_s: dict[str, float] = Field(
+        default_factory=lambda: {"default": 15.0},
+        description="slowest measured env steps/s of a training run, per method ('default': the rest);"
+        " sizes the cluster runtime request",
+    )
+
+    def steps_per_s(self, method: str) -> float:
+        """The method's measured training rate (the chapter's `default` where none is listed)."""
+        rates = self.train_steps_per_s
+        return rates.get(method, rates.get("default", 15.0))
 
     def check_names(self, chapter: str, methods: Iterable[str], tasks: Iterable[str]) -> None:
         """Every method and task a figure lists, and every `task_overrides` key, exists in the chapter;
@@ -108,6 +119,41 @@ class WorkflowConfig(StrictModel):
 
     budget: BudgetName = "quick"
     chapters: dict[str, ChapterWorkflow]
+    max_job_minutes: float | None = Field(
+        default=None,
+        gt=0,
+        description="a cluster partition's time limit: longer runs train in segments of this length,"
+        " each ending with a checkpoint, the next resuming (None: one job per run)",
+    )
+    segment_margin_minutes: float = Field(
+        10, gt=0, description="a segment stops this long before its job's limit, to write its checkpoint"
+    )
+
+    @model_validator(mode="after")
+    def _margin_fits(self) -> WorkflowConfig:
+        if self.max_job_minutes is not None and self.segment_margin_minutes >= self.max_job_minutes:
+            raise ValueError(
+                f"segment_margin_minutes ({self.segment_margin_minutes}) must be below"
+                f" max_job_minutes ({self.max_job_minutes})"
+            )
+        return self
+
+    def job_minutes(self, run_minutes: int) -> int:
+        """A training job's runtime request: the run's estimate, capped at `max_job_minutes`."""
+        if self.max_job_minutes is None:
+            return run_minutes
+        return min(run_minutes, max(1, math.floor(self.max_job_minutes)))
+
+    def segment_minutes(self) -> float | None:
+        """How long one segment trains before it checkpoints and exits (None: no limit)."""
+        if self.max_job_minutes is None:
+            return None
+        return self.max_job_minutes - self.segment_margin_minutes
+
+    def segments_needed(self, run_minutes: float) -> int:
+        """Jobs a run of `run_minutes` needs: one, or enough segments to cover it."""
+        seg = self.segment_minutes()
+        return 1 if seg is None else max(1, math.ceil(run_minutes / seg))
 
 
 def load_workflow_config(data: dict | str | Path) -> WorkflowConfig:

@@ -47,18 +47,21 @@ rule ch3_train:
     params:
         run=CH3_RUNS,
         steps=ch3_steps,
+        segment=segment_arg(),
     message:
         f"ch3: train {{wildcards.method}} on {{wildcards.world}}, seed {{wildcards.seed}}: {{params.steps}}"
         f" (budget {BUDGET})"
     threads: 1
+    retries: train_retries(CH3, [CH3_BUDGET.for_task(w) for w in _CH3_CFG.worlds], _CH3_CFG.methods)
     resources:
         mem_mb=lambda wc: train_mem_mb(CH3_BUDGET.for_task(wc.world), obs_dim=24),
-        runtime=lambda wc: train_runtime_min(CH3_BUDGET.for_task(wc.world), steps_per_s=40.0),
+        runtime=lambda wc: train_job_runtime(CH3, CH3_BUDGET.for_task(wc.world), wc.method.partition("@")[0]),
         gpu=CH3.train_gpus,
     shell:
         "{PY} -m chapters.ch3_mpc_guidance.train --method '{wildcards.method}' --world {wildcards.world}"
         " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {CH3_WORKFLOW_CONFIG}"
-        " --config {CH3_CONFIG} --threads {threads} --no-progress --out '{params.run}' > '{log}' 2>&1"
+        " --config {CH3_CONFIG} --threads {threads} --no-progress {params.segment} --out '{params.run}'"
+        " > '{log}' 2>&1"
 
 
 rule ch3_eval:
@@ -86,10 +89,12 @@ rule ch3_aggregate:
     output:
         csv="results/{budget}/ch3/{panel}.csv",
         provenance="results/{budget}/ch3/{panel}.provenance.json",
+    log:
+        "results/{budget}/ch3/logs/ch3_aggregate_{panel}.log",
     wildcard_constraints:
         panel="fig3_5[abc]",
     shell:
-        "{PY} -m chapters.ch3_mpc_guidance.aggregate --kind train --out {output.csv} {input:q}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch3_mpc_guidance.aggregate --kind train --out {output.csv} {input:q}"
 
 
 rule ch3_aggregate_eval:
@@ -99,8 +104,10 @@ rule ch3_aggregate_eval:
     output:
         csv="results/{budget}/ch3/table3_3.csv",
         provenance="results/{budget}/ch3/table3_3.provenance.json",
+    log:
+        "results/{budget}/ch3/logs/ch3_aggregate_eval.log",
     shell:
-        "{PY} -m chapters.ch3_mpc_guidance.aggregate --kind eval --out {output.csv} {input:q}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch3_mpc_guidance.aggregate --kind eval --out {output.csv} {input:q}"
 
 
 rule fig3_5:
@@ -110,12 +117,14 @@ rule fig3_5:
     output:
         pdf=report("figures/fig3_5{panel}.pdf", caption="../report/fig3_5.rst", category="Chapter 3"),
         provenance="figures/fig3_5{panel}.provenance.json",
+    log:
+        f"results/{BUDGET}/ch3/logs/fig3_5_{{panel}}.log",
     wildcard_constraints:
         panel="[abc]",
     params:
         budget=BUDGET,
     shell:
-        "{PY} -m chapters.ch3_mpc_guidance.fig3_5 --panel {wildcards.panel} --data {input.csv}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch3_mpc_guidance.fig3_5 --panel {wildcards.panel} --data {input.csv}"
         " --out {output.pdf} --budget {params.budget} --budget-file {CH3_WORKFLOW_CONFIG} --config {CH3_CONFIG}"
 
 
@@ -127,10 +136,12 @@ rule table3_3:
         csv="tables/table3_3.csv",
         md="tables/table3_3.md",
         provenance="tables/table3_3.provenance.json",
+    log:
+        f"results/{BUDGET}/ch3/logs/table3_3.log",
     params:
         budget=BUDGET,
     shell:
-        "{PY} -m chapters.ch3_mpc_guidance.table3_3 --data {input.csv} --budget {params.budget}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch3_mpc_guidance.table3_3 --data {input.csv} --budget {params.budget}"
         " --config {CH3_CONFIG} --csv {output.csv} --md {output.md}"
 
 
@@ -152,6 +163,13 @@ rule ch3_reproduction:
         rules.ch3.input,
     output:
         "results/{budget}/ch3/reproduction.md",
+    log:
+        "results/{budget}/ch3/logs/ch3_reproduction.log",
     shell:
-        "{PY} -m chapters.ch3_mpc_guidance.claims --results results/{wildcards.budget}/ch3 --tables tables"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch3_mpc_guidance.claims --results results/{wildcards.budget}/ch3 --tables tables"
         " --budget {wildcards.budget} --out {output}"
+
+
+# Aggregation, plots and tables are light: they run where snakemake runs, never as cluster jobs.
+localrules:
+    ch3_aggregate, ch3_aggregate_eval, fig3_5, table3_3, ch3, ch3_reproduction,

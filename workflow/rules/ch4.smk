@@ -76,18 +76,21 @@ rule ch4_train:
         run=CH4_RUNS,
         init=lambda wc, input: f"--init '{input.init}'" if input.init else "",
         scale=ch4_scale,
+        segment=segment_arg(),
     message:
         f"ch4: train {{wildcards.method}}, {{wildcards.stage}}, seed {{wildcards.seed}}: {{params.scale}}"
         f" (budget {BUDGET})"
     threads: 1
+    retries: train_retries(CH4, [CH4_BUDGET], CH4_TRAINED)
     resources:
         mem_mb=lambda wc: train_mem_mb(CH4_BUDGET, obs_dim=3 * 52),
-        runtime=lambda wc: train_runtime_min(CH4_BUDGET, steps_per_s=30.0),
+        runtime=lambda wc: train_job_runtime(CH4, CH4_BUDGET, wc.method),
         gpu=CH4.train_gpus,
     shell:
         "{PY} -m chapters.ch4_formation.train --method {wildcards.method} --stage {wildcards.stage}"
         " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {CH4_WORKFLOW_CONFIG}"
-        " --config {CH4_CONFIG} {params.init} --threads {threads} --no-progress --out '{params.run}' > '{log}' 2>&1"
+        " --config {CH4_CONFIG} {params.init} --threads {threads} --no-progress {params.segment}"
+        " --out '{params.run}' > '{log}' 2>&1"
 
 
 rule ch4_eval:
@@ -120,10 +123,12 @@ rule ch4_aggregate:
     output:
         csv="results/{budget}/ch4/{fig}.csv",
         provenance="results/{budget}/ch4/{fig}.provenance.json",
+    log:
+        "results/{budget}/ch4/logs/ch4_aggregate_{fig}.log",
     wildcard_constraints:
         fig="|".join(CH4_CURVES),
     shell:
-        "{PY} -m chapters.ch4_formation.aggregate --out {output.csv} {input:q}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch4_formation.aggregate --out {output.csv} {input:q}"
 
 
 rule ch4_curves:
@@ -133,12 +138,14 @@ rule ch4_curves:
     output:
         pdf=report("figures/{fig}.pdf", caption="../report/ch4_curves.rst", category="Chapter 4"),
         provenance="figures/{fig}.provenance.json",
+    log:
+        f"results/{BUDGET}/ch4/logs/ch4_curves_{{fig}}.log",
     wildcard_constraints:
         fig="|".join(CH4_CURVES),
     params:
         budget=BUDGET,
     shell:
-        "{PY} -m chapters.ch4_formation.curves --figure {wildcards.fig} --data {input.csv} --out {output.pdf}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch4_formation.curves --figure {wildcards.fig} --data {input.csv} --out {output.pdf}"
         " --budget {params.budget} --budget-file {CH4_WORKFLOW_CONFIG} --config {CH4_CONFIG}"
 
 
@@ -149,12 +156,14 @@ rule ch4_table:
     output:
         csv="tables/{table}.csv",
         md=report("tables/{table}.md", caption="../report/ch4_tables.rst", category="Chapter 4"),
+    log:
+        f"results/{BUDGET}/ch4/logs/ch4_table_{{table}}.log",
     wildcard_constraints:
         table="|".join(CH4_TABLES),
     params:
         budget=BUDGET,
     shell:
-        "{PY} -m chapters.ch4_formation.tables --table {wildcards.table} --budget {params.budget}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch4_formation.tables --table {wildcards.table} --budget {params.budget}"
         " --budget-file {CH4_WORKFLOW_CONFIG} --config {CH4_CONFIG} --csv {output.csv} --md {output.md} {input:q}"
 
 
@@ -175,6 +184,13 @@ rule ch4_reproduction:
         f"results/{BUDGET}/ch4/fig4_6.csv",
     output:
         "results/{budget}/ch4/reproduction.md",
+    log:
+        "results/{budget}/ch4/logs/ch4_reproduction.log",
     shell:
-        "{PY} -m chapters.ch4_formation.claims --results results/{wildcards.budget}/ch4 --tables tables"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch4_formation.claims --results results/{wildcards.budget}/ch4 --tables tables"
         " --budget {wildcards.budget} --out {output}"
+
+
+# Aggregation, plots and tables are light: they run where snakemake runs, never as cluster jobs.
+localrules:
+    ch4_aggregate, ch4_curves, ch4_table, ch4, ch4_reproduction,

@@ -39,18 +39,21 @@ rule ch5_train:
         run=CH5_RUNS,
         method_config=repo_path(CH5.method_config),
         steps=f"{CH5_BUDGET.total_timesteps:,}",
+        segment=segment_arg(),
     message:
         f"ch5: train {{wildcards.method}} in env {{wildcards.env}}, seed {{wildcards.seed}}:"
         f" {{params.steps}} env steps (budget {BUDGET})"
     threads: 1
+    retries: train_retries(CH5, [CH5_BUDGET], _CH5_CFG.methods)
     resources:
         mem_mb=lambda wc: train_mem_mb(CH5_BUDGET, obs_dim=64),
-        runtime=lambda wc: train_runtime_min(CH5_BUDGET, steps_per_s=8.0),
+        runtime=lambda wc: train_job_runtime(CH5, CH5_BUDGET, wc.method),
         gpu=CH5.train_gpus,
     shell:
         "{PY} -m chapters.ch5_shield.train --method {wildcards.method} --env {wildcards.env}"
         " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {CH5_WORKFLOW_CONFIG}"
-        " --config {params.method_config} --threads {threads} --no-progress --out '{params.run}' > '{log}' 2>&1"
+        " --config {params.method_config} --threads {threads} --no-progress {params.segment}"
+        " --out '{params.run}' > '{log}' 2>&1"
 
 
 rule ch5_aggregate:
@@ -60,10 +63,12 @@ rule ch5_aggregate:
     output:
         csv="results/{budget}/ch5/{fig}.csv",
         provenance="results/{budget}/ch5/{fig}.provenance.json",
+    log:
+        "results/{budget}/ch5/logs/ch5_aggregate_{fig}.log",
     wildcard_constraints:
         fig="fig5_3|fig5_4|table5_failures",
     shell:
-        "{PY} -m chapters.ch5_shield.aggregate --out {output.csv} {input:q}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch5_shield.aggregate --out {output.csv} {input:q}"
 
 
 rule ch5_curves:
@@ -73,13 +78,15 @@ rule ch5_curves:
     output:
         pdf=report("figures/{fig}.pdf", caption="../report/ch5_curves.rst", category="Chapter 5"),
         provenance="figures/{fig}.provenance.json",
+    log:
+        f"results/{BUDGET}/ch5/logs/ch5_curves_{{fig}}.log",
     wildcard_constraints:
         fig="|".join(CH5_CURVES),
     params:
         budget=BUDGET,
         method_config=repo_path(CH5.method_config),
     shell:
-        "{PY} -m chapters.ch5_shield.{wildcards.fig} --data {input.csv} --out {output.pdf}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch5_shield.{wildcards.fig} --data {input.csv} --out {output.pdf}"
         " --budget {params.budget} --budget-file {CH5_WORKFLOW_CONFIG} --config {params.method_config}"
 
 
@@ -97,12 +104,14 @@ rule fig5_5:
         pdf=report("figures/fig5_5.pdf", caption="../report/fig5_5.rst", category="Chapter 5"),
         csv=f"results/{BUDGET}/ch5/fig5_5_trajectory.csv",
         provenance="figures/fig5_5.provenance.json",
+    log:
+        f"results/{BUDGET}/ch5/logs/fig5_5.log",
     params:
         budget=BUDGET,
         run=lambda wc, input: os.path.dirname(input.model[0]),
         method_config=repo_path(CH5.method_config),
     shell:
-        "{PY} -m chapters.ch5_shield.fig5_5 --run {params.run} --csv {output.csv} --out {output.pdf}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch5_shield.fig5_5 --run {params.run} --csv {output.csv} --out {output.pdf}"
         " --budget {params.budget} --budget-file {CH5_WORKFLOW_CONFIG} --config {params.method_config}"
 
 
@@ -113,11 +122,13 @@ rule table5_failures:
     output:
         csv="tables/table5_failures.csv",
         md="tables/table5_failures.md",
+    log:
+        f"results/{BUDGET}/ch5/logs/table5_failures.log",
     params:
         budget=BUDGET,
         methods=CH5.figures["table5_failures"].methods,
     shell:
-        "{PY} -m chapters.ch5_shield.table5_failures --data {input.csv} --methods {params.methods}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch5_shield.table5_failures --data {input.csv} --methods {params.methods}"
         " --budget {params.budget} --csv {output.csv} --md {output.md}"
 
 
@@ -136,6 +147,13 @@ rule ch5_reproduction:
         CH5_TARGETS,
     output:
         "results/{budget}/ch5/reproduction.md",
+    log:
+        "results/{budget}/ch5/logs/ch5_reproduction.log",
     shell:
-        "{PY} -m chapters.ch5_shield.claims --results results/{wildcards.budget}/ch5 --tables tables"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch5_shield.claims --results results/{wildcards.budget}/ch5 --tables tables"
         " --budget {wildcards.budget} --out {output}"
+
+
+# Aggregation, plots and tables are light: they run where snakemake runs, never as cluster jobs.
+localrules:
+    ch5_aggregate, ch5_curves, fig5_5, table5_failures, ch5, ch5_reproduction,

@@ -59,19 +59,21 @@ rule ch6_train:
         version=CH6.env_version,
         method_config=repo_path(CH6.method_config),
         steps=lambda wc: f"{CH6_BUDGET.for_task(wc.task).total_timesteps:,}",
+        segment=segment_arg(),
     message:
         f"ch6: train {{wildcards.method}} on {{wildcards.task}}, seed {{wildcards.seed}}:"
         f" {{params.steps}} env steps (budget {BUDGET})"
     threads: 1
+    retries: train_retries(CH6, [CH6_BUDGET.for_task(t) for t in CH6_TASKS], CH6_METHODS.methods)
     resources:
         mem_mb=lambda wc: train_mem_mb(CH6_BUDGET.for_task(wc.task)),
-        runtime=lambda wc: train_runtime_min(CH6_BUDGET.for_task(wc.task)),
+        runtime=lambda wc: train_job_runtime(CH6, CH6_BUDGET.for_task(wc.task), parse_run_name(wc.method).method),
         gpu=CH6.train_gpus,
     shell:
         "{PY} -m chapters.ch6_regulator.train {params.args} --task {wildcards.task}"
         " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {CH6_WORKFLOW_CONFIG}"
         " --config {params.method_config} --env-version {params.version} --threads {threads}"
-        " --out '{params.run}' > '{log}' 2>&1"
+        " {params.segment} --out '{params.run}' > '{log}' 2>&1"
 
 
 rule ch6_aggregate:
@@ -81,8 +83,10 @@ rule ch6_aggregate:
     output:
         csv="results/{budget}/ch6/{fig}.csv",
         provenance="results/{budget}/ch6/{fig}.provenance.json",
+    log:
+        "results/{budget}/ch6/logs/ch6_aggregate_{fig}.log",
     shell:
-        "{PY} -m chapters.ch6_regulator.aggregate --out {output.csv} {input:q}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch6_regulator.aggregate --out {output.csv} {input:q}"
 
 
 rule ch6_learning_curves:
@@ -92,6 +96,8 @@ rule ch6_learning_curves:
     output:
         pdf=report("figures/{fig}.pdf", caption="../report/ch6_learning_curves.rst", category="Chapter 6"),
         provenance="figures/{fig}.provenance.json",
+    log:
+        f"results/{BUDGET}/ch6/logs/ch6_learning_curves_{{fig}}.log",
     wildcard_constraints:
         fig="|".join(sorted(CH6_CURVES)),
     params:
@@ -99,7 +105,7 @@ rule ch6_learning_curves:
         tasks=lambda wc: CH6.figures[wc.fig].tasks,
         method_config=repo_path(CH6.method_config),
     shell:
-        "{PY} -m chapters.ch6_regulator.learning_curves --figure {wildcards.fig} --data {input.csv}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch6_regulator.learning_curves --figure {wildcards.fig} --data {input.csv}"
         " --out {output.pdf} --tasks {params.tasks} --budget {params.budget}"
         " --budget-file {CH6_WORKFLOW_CONFIG} --config {params.method_config}"
 
@@ -111,12 +117,14 @@ rule fig6_5:
     output:
         pdf=report("figures/fig6_5.pdf", caption="../report/fig6_5.rst", category="Chapter 6"),
         provenance="figures/fig6_5.provenance.json",
+    log:
+        f"results/{BUDGET}/ch6/logs/fig6_5.log",
     params:
         budget=BUDGET,
         method=CH6.figures["fig6_5"].methods[0],
         method_config=repo_path(CH6.method_config),
     shell:
-        "{PY} -m chapters.ch6_regulator.fig6_5 --data {input.csv} --out {output.pdf} --method {params.method}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch6_regulator.fig6_5 --data {input.csv} --out {output.pdf} --method {params.method}"
         " --budget {params.budget} --budget-file {CH6_WORKFLOW_CONFIG} --config {params.method_config}"
 
 
@@ -132,12 +140,14 @@ rule ch6_actuation:
         ),
     output:
         "results/{budget}/ch6/fig6_7_actuation.csv",
+    log:
+        "results/{budget}/ch6/logs/ch6_actuation.log",
     params:
         algo=lambda wc: parse_run_name(CH6.figures["fig6_7"].methods[0]).method,
         task=CH6.figures["fig6_7"].tasks[0],
         version=CH6.env_version,
     shell:
-        "{PY} -m chapters.ch6_regulator.actuation --model {input.model} --algo {params.algo}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch6_regulator.actuation --model {input.model} --algo {params.algo}"
         " --task {params.task} --env-version {params.version} --out {output}"
 
 
@@ -148,10 +158,12 @@ rule fig6_7:
     output:
         pdf=report("figures/fig6_7.pdf", caption="../report/fig6_7.rst", category="Chapter 6"),
         provenance="figures/fig6_7.provenance.json",
+    log:
+        f"results/{BUDGET}/ch6/logs/fig6_7.log",
     params:
         budget=BUDGET,
     shell:
-        "{PY} -m chapters.ch6_regulator.fig6_7 --data {input} --out {output.pdf} --budget {params.budget}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch6_regulator.fig6_7 --data {input} --out {output.pdf} --budget {params.budget}"
         " --budget-file {CH6_WORKFLOW_CONFIG}"
 
 
@@ -163,11 +175,13 @@ rule table6_3:
         csv="tables/table6_3.csv",
         md="tables/table6_3.md",
         provenance="tables/table6_3.provenance.json",
+    log:
+        f"results/{BUDGET}/ch6/logs/table6_3.log",
     params:
         budget=BUDGET,
         steps=CH6_BUDGET.total_timesteps,
     shell:
-        "{PY} -m chapters.ch6_regulator.table6_3 --data {input.csv} --total-steps {params.steps}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch6_regulator.table6_3 --data {input.csv} --total-steps {params.steps}"
         " --budget {params.budget} --csv {output.csv} --md {output.md}"
 
 
@@ -179,6 +193,8 @@ rule tables6_1_2:
         csv="tables/{table}.csv",
         md="tables/{table}.md",
         provenance="tables/{table}.provenance.json",
+    log:
+        f"results/{BUDGET}/ch6/logs/tables6_1_2_{{table}}.log",
     wildcard_constraints:
         table="table6_1|table6_2",
     params:
@@ -187,7 +203,7 @@ rule tables6_1_2:
         tasks=lambda wc: CH6.figures[wc.table].tasks,
         method_config=repo_path(CH6.method_config),
     shell:
-        "{PY} -m chapters.ch6_regulator.tables6_1_2 --table {wildcards.table} --data {input.csv}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch6_regulator.tables6_1_2 --table {wildcards.table} --data {input.csv}"
         " --methods {params.methods} --tasks {params.tasks} --budget {params.budget}"
         " --config {params.method_config} --csv {output.csv} --md {output.md}"
 
@@ -204,8 +220,15 @@ rule ch6_reproduction:
         CH6_TARGETS,
     output:
         "results/{budget}/ch6/reproduction.md",
+    log:
+        "results/{budget}/ch6/logs/ch6_reproduction.log",
     params:
         method_config=repo_path(CH6.method_config),
     shell:
-        "{PY} -m chapters.ch6_regulator.claims --results results/{wildcards.budget}/ch6 --tables tables"
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch6_regulator.claims --results results/{wildcards.budget}/ch6 --tables tables"
         " --budget {wildcards.budget} --config {params.method_config} --out {output}"
+
+
+# Aggregation, plots and tables are light: they run where snakemake runs, never as cluster jobs.
+localrules:
+    ch6_aggregate, ch6_learning_curves, fig6_5, ch6_actuation, fig6_7, table6_3, tables6_1_2, ch6, ch6_reproduction,

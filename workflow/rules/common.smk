@@ -1,4 +1,5 @@
 # Shared workflow helpers: the validated config, the budget in force, resource estimates.
+import math
 import os
 import sys
 
@@ -36,9 +37,26 @@ def budget_of(name):
     return chapter(name).budgets[BUDGET]
 
 
-def train_runtime_min(budget, steps_per_s=15.0):
-    """SLURM runtime request (minutes) for one training run: steps at a conservative rate, x2 margin."""
-    return max(10, int(2 * budget.total_timesteps / steps_per_s / 60))
+def train_runtime_min(budget, steps_per_s):
+    """Minutes one training run takes: its steps at the slowest measured rate, x2 margin, at least 10."""
+    return max(10, math.ceil(2 * budget.total_timesteps / steps_per_s / 60))
+
+
+def train_job_runtime(chapter_wf, budget, method):
+    """A training job's SLURM runtime: the run's estimate, capped at `max_job_minutes` (segments)."""
+    return WF.job_minutes(train_runtime_min(budget, chapter_wf.steps_per_s(method)))
+
+
+def segment_arg():
+    """The trainer's `--max-runtime-min`: stop a margin before the job's limit, checkpoint, exit 75."""
+    minutes = WF.segment_minutes()
+    return "" if minutes is None else f"--max-runtime-min {minutes}"
+
+
+def train_retries(chapter_wf, budgets, methods):
+    """Retries of a chapter's training rule: each retry resumes the next segment (0 without segments)."""
+    worst = max(train_runtime_min(b, chapter_wf.steps_per_s(m)) for b in budgets for m in methods)
+    return WF.segments_needed(worst) - 1
 
 
 def train_mem_mb(budget, obs_dim=400):
@@ -51,3 +69,7 @@ rule all:
     input:
         [t for targets in load_yaml(f"{REPO}/workflow/targets.yaml").values() for t in targets],
         "reports/reproduction.md",
+
+
+localrules:
+    all,  # with each chapter's aggregation, plot and table rules: they run where snakemake runs

@@ -8,8 +8,15 @@ rule reproduction_report:
         targets=f"{REPO}/workflow/targets.yaml",
     output:
         report("reports/reproduction.md", caption="../report/reproduction.rst", category="Report"),
+    log:
+        f"results/{BUDGET}/report/logs/reproduction_report.log",
     params:
         budget=BUDGET,
     shell:
-        "{PY} -m chapters.common.reproduction --targets {input.targets} --budget {params.budget}"
+        "exec > '{log}' 2>&1; {PY} -m chapters.common.reproduction --targets {input.targets} --budget {params.budget}"
         " --sections {input.sections} --out {output}"
+
+
+# Aggregation, plots and tables are light: they run where snakemake runs, never as cluster jobs.
+localrules:
+    reproduction_report,
