@@ -212,3 +212,75 @@ def test_sigterm_handler_is_restored_after_the_session(tmp_path: Path) -> None:
     with RunSession(tmp_path / "run", {}):
         assert signal.getsignal(signal.SIGTERM) is not before
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_untracked_source_files_count_as_dirty(tmp_path: Path) -> None:
+    from chapters.common.provenance import git_info
+
+    def git(*args: str) -> None:
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    git("init", "-q")
+    (tmp_path / ".gitignore").write_text("results/\n")
+    git("add", ".gitignore")
+    git("-c", "user.email=a@b", "-c", "user.name=a", "commit", "-qm", "init")
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "x.csv").write_text("1")  # ignored outputs do not make the tree dirty
+    clean = git_info(tmp_path)
+    assert clean["dirty"] is False and clean["diff"] is None
+    (tmp_path / "new_module.py").write_text("x = 1\n")
+    first = git_info(tmp_path)
+    assert first["dirty"] is True and first["diff"]
+    (tmp_path / "new_module.py").write_text("x = 2\n")
+    assert git_info(tmp_path)["diff"] != first["diff"]  # another edit is another code state
+
+
+@pytest.mark.slow
+def test_sigkilled_snakemake_then_unlock_and_rerun_completes_the_run(tmp_path: Path, monkeypatch) -> None:
+    """The issue's scenario: snakemake is SIGKILLed mid-run, the user unlocks and reruns. The first
+    trainer exits by itself (no second trainer on the directory) and the rerun finishes every row once."""
+    from conftest import snakemake
+
+    monkeypatch.setenv("REPRO_ALLOW_CODE_CHANGE", "1")  # edits elsewhere in a dev checkout are not the point
+
+    target = "results/smoke/ch6/runs/SpeedLimit1D/sac_reg/seed0/train.csv"
+    over = ('chapters={"ch6": {"budgets": {"smoke": {"total_timesteps": 1000, "learning_starts": 100,'
+            ' "log_every": 50, "eval_every": 500, "checkpoint_every": 200}}}}')  # fmt: skip
+    args = [
+        "-s",
+        str(REPO / "Snakefile"),
+        "-d",
+        str(tmp_path),
+        target,
+        "-c1",
+        "--config",
+        "budget=smoke",
+        over,
+    ]
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    smk = subprocess.Popen([sys.executable, "-m", "snakemake", *args], env=env, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)  # fmt: skip
+    run = RunDir((tmp_path / target).parent)
+    deadline = time.time() + 180
+    while run.latest_checkpoint() is None and time.time() < deadline:
+        time.sleep(0.5)
+    assert run.latest_checkpoint() is not None, "the run never checkpointed"
+    trainer = int((run.root / ".lock").read_text().strip())
+    smk.kill()
+    smk.wait()
+    for _ in range(60):  # the orphan checkpoints and exits within seconds
+        if (
+            not Path(f"/proc/{trainer}").exists()
+            or "Z" in Path(f"/proc/{trainer}/stat").read_text().split()[2]
+        ):
+            break
+        time.sleep(0.5)
+    else:
+        pytest.fail(f"trainer {trainer} outlived snakemake")
+    assert snakemake("--unlock", target, "--config", "budget=smoke", over, cwd=tmp_path).returncode == 0
+    done = snakemake(target, "-c1", "--config", "budget=smoke", over, cwd=tmp_path)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    steps = [int(r.split(",")[0]) for r in (tmp_path / target).read_text().splitlines()[1:]]
+    assert steps == list(range(50, 1001, 50))
+    prov = json.loads(run.provenance.read_text())
+    assert prov["resumed_from"] > 0 and len(prov["segments"]) == 2
