@@ -226,6 +226,8 @@ def test_untracked_source_files_count_as_dirty(tmp_path: Path) -> None:
     git("-c", "user.email=a@b", "-c", "user.name=a", "commit", "-qm", "init")
     (tmp_path / "results").mkdir()
     (tmp_path / "results" / "x.csv").write_text("1")  # ignored outputs do not make the tree dirty
+    (tmp_path / "jit_tmpAbC.c").write_text("/* CasADi JIT scratch */")  # nor do scratch files
+    (tmp_path / "notes.txt").write_text("not source")
     clean = git_info(tmp_path)
     assert clean["dirty"] is False and clean["diff"] is None
     (tmp_path / "new_module.py").write_text("x = 1\n")

@@ -36,12 +36,25 @@ def config_hash(config: Any) -> str:
     return hashlib.sha256(blob).hexdigest()[:12]
 
 
+#: Untracked files with these suffixes (or names) count as source: a new one changes what runs.
+SOURCE_SUFFIXES = (".py", ".smk", ".yaml", ".yml", ".toml", ".cfg", ".ipynb", ".c", ".h")
+SOURCE_NAMES = ("Snakefile",)
+
+
+def _is_source(name: str) -> bool:
+    base = Path(name).name
+    if base.startswith(("jit_tmp", "tmp_casadi_compiler")):  # CasADi JIT scratch files in the cwd
+        return False
+    return base in SOURCE_NAMES or base.endswith(SOURCE_SUFFIXES)
+
+
 def git_info(repo: str | Path | None = None) -> dict[str, Any]:
     """Commit, dirty flag and a hash of the uncommitted changes of the repository holding this package.
 
-    Untracked (not ignored) files count as dirty: a new source file changes what runs. `diff` hashes the
-    working tree's difference to the commit (None when clean), so two segments of a run can be compared.
-    Every field is None where git is unavailable (e.g. an installed wheel).
+    Untracked (not ignored) source files count as dirty: a new module changes what runs; scratch files
+    (logs, CasADi's JIT temporaries) do not. `diff` hashes the working tree's difference to the commit
+    (None when clean), so two segments of a run can be compared. Every field is None where git is
+    unavailable (e.g. an installed wheel).
     """
     cwd = Path(repo) if repo else Path(__file__).resolve().parent
 
@@ -50,19 +63,22 @@ def git_info(repo: str | Path | None = None) -> dict[str, Any]:
 
     try:
         commit = git("rev-parse", "HEAD").strip()
-        status = git("status", "--porcelain", "--untracked-files=all")
+        tracked = git("status", "--porcelain", "--untracked-files=no").strip()
+        untracked = sorted(
+            n for n in git("ls-files", "--others", "--exclude-standard").splitlines() if _is_source(n)
+        )
         diff = None
-        if status.strip():
+        if tracked or untracked:
             h = hashlib.sha256(git("diff", "HEAD", "--binary").encode())
             top = Path(git("rev-parse", "--show-toplevel").strip())
-            for name in sorted(git("ls-files", "--others", "--exclude-standard").splitlines()):
+            for name in untracked:
                 h.update(name.encode())
                 try:
                     h.update((top / name).read_bytes())
                 except OSError:
                     pass
             diff = h.hexdigest()[:12]
-        return {"commit": commit, "dirty": bool(status.strip()), "diff": diff}
+        return {"commit": commit, "dirty": bool(tracked or untracked), "diff": diff}
     except (OSError, subprocess.CalledProcessError):
         return {"commit": None, "dirty": None, "diff": None}
 
