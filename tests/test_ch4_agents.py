@@ -51,10 +51,10 @@ def warmed(critic: torch.nn.Module, n: int) -> torch.nn.Module:
 # ----------------------------------------------------------------------------- critics
 
 
-@pytest.mark.parametrize("shared", [False, True])
-def test_attention_critic_shapes_and_weights(shared: bool) -> None:
+@pytest.mark.parametrize("sharing", ["shared", "per_agent"])
+def test_attention_critic_shapes_and_weights(sharing: str) -> None:
     torch.manual_seed(0)
-    critic = warmed(AttentionCritic(3, shared_encoder=shared), 3)
+    critic = warmed(AttentionCritic(3, sharing=sharing), 3)
     obs, act = joint(7, 3)
     q1, q2, w = critic(obs, act, return_attention=True)
     assert q1.shape == q2.shape == (7, 3)
@@ -68,7 +68,7 @@ def test_attention_critic_shapes_and_weights(shared: bool) -> None:
 def test_attention_invariant_to_permuting_the_others() -> None:
     """With one encoder for all agents, swapping agents 1 and 2 leaves Q_0 unchanged (eval mode)."""
     torch.manual_seed(0)
-    critic = warmed(AttentionCritic(3, shared_encoder=True), 3)
+    critic = warmed(AttentionCritic(3, sharing="shared"), 3)
     obs, act = joint(16, 3)
     perm = [0, 2, 1]
     with torch.no_grad():
@@ -85,10 +85,10 @@ def test_attention_invariant_to_permuting_the_others() -> None:
 
 
 def test_attention_per_agent_encoders_attend_as_a_set() -> None:
-    """Default (per-agent encoders, as the sheet): agent 0's attention output is a function of the
-    SET of the others' embeddings, so permuting embeddings 1 and 2 leaves it unchanged."""
+    """Per-agent encoders (MAAC's layout): agent 0's attention output is a function of the SET of the
+    others' embeddings, so permuting embeddings 1 and 2 leaves it unchanged."""
     torch.manual_seed(0)
-    critic = warmed(AttentionCritic(3), 3)
+    critic = warmed(AttentionCritic(3, sharing="per_agent"), 3)
     obs, act = joint(16, 3)
     with torch.no_grad():
         e = critic.encode(obs, act)  # (N, B, H)
@@ -96,6 +96,43 @@ def test_attention_per_agent_encoders_attend_as_a_set() -> None:
         x_perm, _ = critic.attend(e[[0, 2, 1]])
     torch.testing.assert_close(x[0], x_perm[0])
     assert (x[1] - x_perm[1]).abs().max() > 1e-4  # agent 1's query weights are its own
+
+
+def test_shared_critic_has_one_encoder_and_one_twin_q_pair_for_every_agent() -> None:
+    """The authors' critic (shared_modules): one encoder and one twin-Q pair, per-agent queries only. With
+    the queries made equal too, the critic treats every agent alike: permuting the agents permutes the
+    Q values. Per-agent encoders and heads (the old layout) do not."""
+    torch.manual_seed(0)
+    obs, act = joint(16, 3)
+    perm = [2, 0, 1]
+    for sharing, equivariant in (("shared", True), ("per_agent", False)):
+        critic = warmed(AttentionCritic(3, sharing=sharing), 3)
+        g = 1 if sharing == "shared" else 3
+        assert critic.encoder.weight.shape[0] == g and critic.q1.weight.shape[0] == 2 * g
+        assert critic.bn.num_features == 24 * g
+        with torch.no_grad():
+            critic.query.weight.copy_(critic.query.weight[:1].expand(3, -1, -1))
+            q = critic(obs, act)
+            q_perm = critic(obs[:, perm], act[:, perm])
+        for a, b in zip(q, q_perm, strict=True):
+            gap = (a[:, perm] - b).abs().max()
+            assert (gap < 1e-5) if equivariant else (gap > 1e-3)
+    assert MASAC(n_agents=3, seed=0, buffer_size=10).critic.sharing == "shared"  # the default
+    per_agent = MASAC(n_agents=3, seed=0, buffer_size=10, critic_sharing="per_agent")
+    assert per_agent.critic.sharing == "per_agent"
+
+
+def test_checkpoint_from_before_critic_sharing_loads_as_per_agent(tmp_path: Path) -> None:
+    agent = MASAC(n_agents=3, seed=0, buffer_size=10, critic_sharing="per_agent", **SMALL_SAC)
+    agent.save(tmp_path / "model.pt")
+    state = torch.load(tmp_path / "model.pt", weights_only=True)
+    del state["config"]["critic_sharing"]
+    state["config"]["shared_encoder"] = False  # what the old default wrote
+    torch.save(state, tmp_path / "old.pt")
+    loaded = MASAC.load(tmp_path / "old.pt")
+    assert loaded.config.critic_sharing == "per_agent"
+    obs = np.random.default_rng(0).random((3, 52)).astype(np.float32)
+    np.testing.assert_array_equal(agent.act(obs, deterministic=True), loaded.act(obs, deterministic=True))
 
 
 @pytest.mark.parametrize("kind", ["attention", "mlp"])
@@ -243,6 +280,10 @@ def params(agent: MASAC | MADDPG) -> list[torch.Tensor]:
 
 AGENTS = [
     pytest.param(lambda **k: MASAC(critic="attention", **SMALL_SAC, **k), id="att"),
+    pytest.param(
+        lambda **k: MASAC(critic="attention", critic_sharing="per_agent", **SMALL_SAC, **k),
+        id="att-per-agent",
+    ),
     pytest.param(lambda **k: MASAC(critic="mlp", **SMALL_SAC, **k), id="masac"),
     pytest.param(lambda **k: MADDPG(**SMALL, **k), id="maddpg"),
 ]
@@ -273,7 +314,7 @@ def test_target_critic_stays_in_eval_mode_with_copied_batchnorm_statistics() -> 
     torch.testing.assert_close(agent.critic_target.bn.running_var, agent.critic.bn.running_var)
 
 
-@pytest.mark.parametrize("make", [AGENTS[0], AGENTS[2]])
+@pytest.mark.parametrize("make", [AGENTS[0], AGENTS[3]])
 def test_same_seed_same_actions_and_parameters(make) -> None:
     runs = []
     for seed in (3, 3, 4):

@@ -259,3 +259,39 @@ def test_dmpc_ocp_solvers_agree() -> None:
         assert sol.success
         costs.append(sol.cost)
     assert abs(costs[0] - costs[1]) <= 1e-5 * abs(costs[0])
+
+
+# ---------------------------------------------------------------- D = 40 to the boundary vs the code's D = 4
+def test_effective_proximity_weight_against_the_authors() -> None:
+    """D e^{-2 rate (d - offset)} against the code's D_CODE e^{-2 rate d} at the same raw distance d:
+    (40 / 4) e^{20 offset} = 201 for obstacles (offset 0.15 m), 1,640 for neighbours (0.255 m)."""
+    cfg = FilterConfig()
+    factors = [cfg.d / D_CODE * np.exp(2 * cfg.exp_rate * off) for off in cfg.offsets()]
+    assert factors[0] == pytest.approx(200.9, abs=0.1)
+    assert factors[1] == factors[2] == pytest.approx(1640.2, abs=0.1)
+
+
+def test_where_a_robot_driven_at_an_obstacle_stops() -> None:
+    """In the env behind the filter, one robot commanded (1, 0) straight at a cylinder (r = 0.3 m): ours
+    stops 0.37 m from its surface (0.22 m outside the collision distance, measured); the authors' D = 4 on
+    centre distances stops at 0.145 m, inside it (README "Filter weights")."""
+    from chapters.ch4_formation.filtered import FilteredFormation
+    from envs_src.formation import FormationEnv
+
+    def stop(cfg: FilterConfig) -> tuple[float, bool]:
+        env = FilteredFormation(FormationEnv(stuck_ends_episode=False), FormationFilter(cfg))
+        opts = {"states": [[-1, 0, 0], [-3, 3, 0], [-3, -3, 0]], "circles": [[1.0, 0.0, 0.3]], "goal": (3, 3)}
+        env.reset(seed=0, options=opts)
+        clear, collided = [], False
+        for _ in range(60):  # 3 s: the robot has stopped after ~2 s
+            _, _, term, _, info = env.step(np.array([[1.0, 0.0], [0, 0], [0, 0]]))
+            clear.append(float(info["clearance"][0]))
+            collided |= bool(info["collided"][0])
+            if term:
+                break
+        return min(clear), collided
+
+    ours, hit = stop(FilterConfig(jit=False))
+    assert 0.3 < ours < 0.45 and not hit
+    code, hit = stop(FilterConfig(jit=False, d=D_CODE, to_collision_boundary=False))
+    assert code < COLLISION and hit

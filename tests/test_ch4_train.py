@@ -65,6 +65,23 @@ def test_deviation_penalty_is_added_to_dense_steps_and_replaced_on_sparse_ones()
     assert np.allclose(obs[:, 8], 0.2 / base.config.v_max, atol=1e-6)
 
 
+def test_deviation_penalty_is_per_robot_on_a_per_robot_terminal() -> None:
+    """Robot 0 collides: it gets the sparse -7000 alone, the others keep dense reward minus their penalty."""
+    base = FormationEnv(scenario="empty", max_steps=50)
+    env = FilteredFormation(base, FixedFilter(), deviation_weight=5.0)
+    opts = {"states": [[4.65 - 0.155, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, -2.0, 0.0]], "goal": (-3.0, 3.0)}
+    env.reset(seed=0, options=opts)
+    _, _, term, _, info = env.step(np.tile([0.7, -0.3], (3, 1)))  # executed: (0.2, 0.1) -> 0.01 m to the wall
+    raw = FormationEnv(scenario="empty", max_steps=50)
+    raw.reset(seed=0, options=opts)
+    _, _, _, _, raw_info = raw.step(np.tile([0.2, 0.1], (3, 1)).astype(np.float32))
+    assert term and info["collision"]
+    np.testing.assert_array_equal(info["agent_dones"], [1.0, 0.0, 0.0])
+    expected = 5.0 * (abs(0.7 - 0.2) + abs(-0.3 - 0.1))
+    assert info["agent_rewards"][0] == -7000.0
+    np.testing.assert_allclose(info["agent_rewards"][1:], raw_info["agent_rewards"][1:] - expected)
+
+
 def test_no_filter_means_no_penalty_and_the_rl_action_is_executed() -> None:
     env = FilteredFormation(FormationEnv(scenario="empty", max_steps=50), None)
     env.reset(seed=0)
@@ -94,6 +111,58 @@ def test_a_trial_is_the_same_for_every_method_and_repeatable(cfg: Ch4Config) -> 
     a, _ = env.reset(seed=123)
     b, _ = env.reset(seed=123)
     assert np.array_equal(a, b)
+
+
+def test_stuck_robots_do_not_end_a_path_trial(cfg: Ch4Config) -> None:
+    """Table 4.6 note: every S-path target times out after its steps and the next is issued, stuck or not:
+    a team that never moves runs all 18 targets (the old protocol ended the trial after 30 still steps)."""
+    trial = next(iter(trials("spath", cfg)))
+    timeout = cfg.evaluation.target_timeout_steps
+
+    def still(obs, env):
+        return np.zeros((len(obs), 2))
+
+    row = run_trial(trial, still, cfg, use_filter=False, filt=None, seed=0)
+    assert row["outcome"] == "timeout" and row["targets"] == 18 and row["goals"] == 0
+    assert row["steps"] == 18 * timeout and row["time_s"] == pytest.approx(18 * timeout * 0.05)
+    data = cfg.model_dump()
+    data["evaluation"] = {**data["evaluation"], "target_timeout_steps": 40, "stuck_ends_trial": True}
+    old = parse(Ch4Config, data, "old protocol")
+    row = run_trial(next(iter(trials("spath", old))), still, old, use_filter=False, filt=None, seed=0)
+    assert row["steps"] == 30  # the option keeps the old rule: stuck after 30 steps ends the trial
+
+
+def test_training_stores_each_robots_own_done(cfg: Ch4Config, tmp_path: Path, monkeypatch) -> None:
+    """The replay gets the env's per-robot done flags: on a terminal step where only robot 0's rule fired,
+    robots 1 and 2 are stored as not done (they bootstrap)."""
+    from chapters.ch4_formation.masac import MASAC
+
+    real_step, real_store = FilteredFormation.step, MASAC.store
+    stored: list[np.ndarray] = []
+    calls = {"n": 0}
+
+    def step(self, action):
+        obs, r, term, trunc, info = real_step(self, action)
+        calls["n"] += 1
+        if calls["n"] == 7:  # as if robot 0 collided here
+            term, info = True, {**info, "agent_dones": np.array([1.0, 0.0, 0.0])}
+        return obs, r, term, trunc, info
+
+    def store(self, obs, action, rewards, next_obs, dones):
+        stored.append(np.asarray(dones, dtype=float).copy())
+        return real_store(self, obs, action, rewards, next_obs, dones)
+
+    monkeypatch.setattr(FilteredFormation, "step", step)
+    monkeypatch.setattr(MASAC, "store", store)
+    budget = Budget(
+        total_timesteps=12, seeds=[0], learning_starts=100, log_every=50, eval_every=50, eval_episodes=1,
+        checkpoint_every=100, max_episode_steps=40, buffer_size=100,
+    )  # fmt: skip
+    ch4_train.train(tmp_path / "run", cfg, "masac", "stage1", 0, budget, "smoke", progress=False)
+    np.testing.assert_array_equal(stored[6], [1.0, 0.0, 0.0])
+    assert all(not d.any() for d in stored[:6])
+    log = pd.read_csv(RunDir(tmp_path / "run").log)
+    assert log["length"].iloc[0] == 7  # ... and the episode ended for every robot
 
 
 def test_unknown_method_or_stage_names_the_valid_ones(cfg: Ch4Config) -> None:

@@ -55,7 +55,7 @@ def test_ids_registered_idempotently_with_their_step_limits():
         "FormationConfigs-v0",
     }
     assert gym.spec("Formation-v0").max_episode_steps == 1500
-    assert gym.spec("FormationSPath-v0").max_episode_steps == 12 * 200
+    assert gym.spec("FormationSPath-v0").max_episode_steps == 18 * 200  # 180 s: Table 4.4's times fit
     assert gym.make("FormationMixed-v0").unwrapped.scenario == "mixed"
 
 
@@ -272,8 +272,28 @@ def test_collision_ends_the_episode_exactly_when_clearance_drops_below_015():
     assert term and not trunc and info["collision"] and info["terminal"] and info["cost"] == 1.0
     assert info["clearance"][0] == pytest.approx(0.145)
     np.testing.assert_array_equal(info["collided"], [True, False, False])
+    # per robot (the code's own-scan rule, Sec. 4.4.1): -7000 and done for robot 0 only, replacing its dense
+    # terms; robots 1 and 2 keep their dense reward and bootstrap, though the episode ends for all
+    r = info["agent_rewards"]
+    assert r[0] == -7000.0 and np.all((r[1:] < 0) & (r[1:] > -100))
+    np.testing.assert_array_equal(info["agent_dones"], [1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(info["agent_sparse"], [True, False, False])
+    t = info["reward_terms"]
+    assert t["centroid"][0] == 0 and t["collision"][0] == -7000 and np.all(t["centroid"][1:] < 0)
+    np.testing.assert_allclose(r, sum(t.values()))
+    assert reward == pytest.approx(r.mean())
+
+
+def test_team_terminal_penalty_option_gives_every_robot_minus_7000():
+    env = FormationEnv(terminal_penalty="team")
+    placed([[4.65 - 0.155, 0, 0], [0, 2, 0], [0, -2, 0]], env=env)
+    _, reward, term, _, info = env.step(np.array([[0.2, 0.0], [0, 0], [0, 0]], dtype=np.float32))
+    assert term and info["collision"]
     np.testing.assert_allclose(info["agent_rewards"], -7000.0)  # every robot, replacing the dense terms
+    np.testing.assert_array_equal(info["agent_dones"], [1.0, 1.0, 1.0])
     assert reward == -7000.0 and np.all(info["reward_terms"]["centroid"] == 0)
+    with pytest.raises(ValueError, match="terminal_penalty"):
+        FormationConfig(terminal_penalty="all")
 
 
 def test_robot_robot_collision_below_radius_plus_015():
@@ -284,6 +304,8 @@ def test_robot_robot_collision_below_radius_plus_015():
     _, _, term, _, info = env.step(act)  # 0.25
     assert term and info["collision"]
     np.testing.assert_array_equal(info["collided"], [True, True, False])
+    np.testing.assert_array_equal(info["agent_dones"], [1.0, 1.0, 0.0])  # each robot's lidar sees the other
+    np.testing.assert_array_equal(info["agent_rewards"][:2], [-7000.0, -7000.0])
 
 
 def test_stuck_after_30_steps_without_moving():
@@ -294,7 +316,38 @@ def test_stuck_after_30_steps_without_moving():
         assert not term
     _, reward, term, _, info = env.step(act)
     assert term and info["stuck"] and info["terminal"] and not info["collision"] and info["cost"] == 0.0
-    assert reward == -7000.0
+    assert reward == -7000.0  # all three stood still
+    np.testing.assert_array_equal(info["agent_dones"], 1.0)
+
+
+def test_stuck_penalises_only_the_robot_that_stood_still():
+    env, _ = placed([[0, 0, 0], [-2, 1, 0], [-2, -1, 0]])
+    act = np.array([[0, 0.5], [0.3, 0], [0.3, 0]], dtype=np.float32)  # robot 0 turns in place
+    for _ in range(29):
+        assert not env.step(act)[2]
+    _, _, term, _, info = env.step(act)
+    assert term and info["stuck"]  # the episode ends for every robot (Sec. 4.6.1)
+    r = info["agent_rewards"]
+    assert r[0] == -7000.0 and np.all((r[1:] > -100) & (r[1:] < 0))
+    np.testing.assert_array_equal(info["agent_dones"], [1.0, 0.0, 0.0])
+
+
+def test_stuck_need_not_end_the_episode():
+    """Test protocol (Table 4.6 note): ``stuck_ends_episode=False`` reports a stuck robot but ends nothing;
+    the test sequences (S-paths, start configurations) default to it."""
+    env = FormationEnv(stuck_ends_episode=False)
+    placed([[0, 0, 0], [1, 0, 0], [0, 1, 0]], env=env)
+    out = [env.step(zeros(env)) for _ in range(40)]
+    assert not any(o[2] or o[3] for o in out) and out[-1][4]["stuck"] and not out[-1][4]["terminal"]
+    assert np.all(out[-1][4]["agent_dones"] == 0) and np.all(out[-1][4]["agent_rewards"] > -100)
+    env = FormationEnv(scenario="spath")
+    env.reset(seed=0)
+    assert not env._stuck_ends
+    env.reset(seed=0, options={"stuck_ends_episode": True})
+    assert env._stuck_ends
+    env = FormationEnv()
+    env.reset(seed=0)
+    assert env._stuck_ends  # training scenarios keep the rule
 
 
 def test_stuck_rule_can_be_switched_off():
@@ -318,6 +371,7 @@ def test_goal_reached_gives_300_replacing_dense_terms_and_respawns_the_goal():
     obs, reward, term, trunc, info = env.step(zeros(env))
     assert info["goal_reached"] and info["sparse"] and not info["terminal"] and not (term or trunc)
     np.testing.assert_allclose(info["agent_rewards"], 300.0)
+    assert np.all(info["agent_sparse"]) and np.all(info["agent_dones"] == 0)
     assert reward == 300.0 and info["goals"] == 1
     assert all(
         np.all(info["reward_terms"][k] == 0) for k in ("formation_1", "formation_2", "centroid", "obstacle")
@@ -347,6 +401,7 @@ def test_target_timeouts_and_the_end_of_a_target_list():
     env, _ = placed(tri, goal=tuple(tri[:, :2].mean(axis=0)), n_targets=1)
     _, reward, term, trunc, info = env.step(zeros(env))
     assert term and not trunc and info["goal_reached"] and info["path_done"] and reward == 300.0
+    np.testing.assert_array_equal(info["agent_dones"], 1.0)  # the list is done: no robot bootstraps
 
 
 def test_training_mode_truncates_at_max_steps():
@@ -440,7 +495,7 @@ def test_no_start_overlaps_an_obstacle_or_a_robot(scenario, n_robots, kw):
 
 def test_spath_targets_are_eight_distinct_s_shapes():
     paths = [spath_targets(k) for k in range(N_SPATHS)]
-    assert N_SPATHS == 8 and all(p.shape == (12, 2) for p in paths)
+    assert N_SPATHS == 8 and all(p.shape == (18, 2) for p in paths)
     assert len({p.round(6).tobytes() for p in paths}) == 8
     for p in paths:
         assert np.all(np.abs(p) <= 3.5)
@@ -464,6 +519,10 @@ def test_spath_starts_are_deterministic_given_path_and_start():
         assert not env.step(zeros(env))[4]["collision"]
     assert len(starts) == 15
     assert env._timeout == 200  # the test-time per-target timeout is on for S-paths
+    old = FormationEnv(scenario="spath", config={"spath_targets": 12})  # the old protocol, from a YAML dict
+    old.reset(seed=0, options={"path": 0, "start": 0})
+    assert len(old.targets) + 1 == 12 and old._limit == 12 * 200
+    assert env._limit == 18 * 200  # 180 s at 20 Hz: Table 4.4's 162.7 s (DMPC) and 164.9 s fit
 
 
 def test_start_configurations_are_deterministic():

@@ -48,6 +48,7 @@ class EvaluationConfig(StrictModel):
 
     goal_trials: int = Field(1000, ge=1)
     target_timeout_steps: int = Field(200, ge=1)
+    stuck_ends_trial: bool = False  # Table 4.6 note: only the target timeout ends a target at test time
     static_counts: list[int] = Field(default_factory=lambda: [4, 5, 6, 7, 8])
     dynamic_counts: list[int] = Field(default_factory=lambda: [3, 4])
     obstacle_trials: int = Field(1000, ge=1)

@@ -8,8 +8,13 @@ Suites: goal_empty / goal_cylinders (Tables 4.1 / 4.2: single goals, success / c
 obstacles (Table 4.3: 4-8 static mixed-shape and 3-4 dynamic obstacles), spath (Table 4.4: 8 S-shaped paths x
 15 starts), configs (Table 4.5: the five start configurations of Fig. 4.7), teams (Table 4.8: 3..8 robots).
 Every method meets the same trials: the draws are seeded by the suite and the trial index only.
-A collision ends a trial (our simulator stops the episode); a robot that stops for 30 steps counts as a
-timeout, as a stuck team never reaches its goal.
+
+Protocol (Table 4.6 note): a target not reached within `target_timeout_steps` = 200 steps (10 s at
+20 Hz) counts as a timeout and the next target is issued; an S-path trial runs its 18 targets (at most
+18 x 200 steps = 180 s), a single-goal trial ends at its first timeout. The training rule "a robot that
+has not moved for 30 steps ends the episode" does not apply here (`evaluation.stuck_ends_trial: false`;
+true = this package's old protocol, where a stuck robot ended the whole trial as a timeout). A collision
+ends a trial (our kinematic simulator has no contact physics to drive on with).
 """
 
 from __future__ import annotations
@@ -91,7 +96,7 @@ def run_trial(
     """Drive one trial to success, collision or timeout; the row of the per-trial CSV."""
     ev = cfg.evaluation
     timeout = ev.target_timeout_steps
-    kwargs = dict(trial.env_kwargs)
+    kwargs = {**trial.env_kwargs, "stuck_ends_episode": ev.stuck_ends_trial}
     if trial.multi_target:
         kwargs["target_timeout_steps"] = timeout
     max_steps = 100 * timeout if trial.multi_target else timeout + 1

@@ -2,8 +2,9 @@
 
 The wrapper adds the MPC-deviation penalty r4 + r5 = -w (|v_RL - v_MPC| + |w_RL - w_MPC|) to each robot's
 dense reward (Sec. 4.4.3, weight 5 in the authors' code); like every dense term it is replaced by the sparse
-goal / collision reward on those steps. The env itself puts the executed (MPC) action into the next
-observation, the trainer stores the RL action in the replay buffer (Sec. 4.6.1).
+goal / collision reward of that robot (``info["agent_sparse"]``) on those steps. The env itself puts the
+executed (MPC) action into the next observation, the trainer stores the RL action in the replay buffer
+(Sec. 4.6.1).
 """
 
 from __future__ import annotations
@@ -50,8 +51,9 @@ class FilteredFormation(gymnasium.Wrapper):
         self.filter_failures += failures
         obs, _, terminated, truncated, info = self.env.step(executed.astype(np.float32))
         penalty = self.deviation_weight * np.abs(rl - executed).sum(axis=1)
-        sparse = bool(info["terminal"] or info["goal_reached"])
-        rewards = np.asarray(info["agent_rewards"], dtype=float) - (0.0 if sparse else penalty)
+        # per robot: a robot whose reward is the sparse -7000 / +300 gets no penalty, the others do
+        rewards = np.asarray(info["agent_rewards"], dtype=float)
+        rewards = rewards - np.where(info["agent_sparse"], 0.0, penalty)
         info = {
             **info,
             "agent_rewards": rewards,

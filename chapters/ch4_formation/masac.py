@@ -60,9 +60,9 @@ class MASACConfig(AgentConfig):
     target_entropy: float = -2.0  # -|A| per agent (SAC default for the 2-d action)
     attention_hidden: int = 128  # thesis/sheet: hidden 128
     attention_heads: int = 4  # thesis/sheet: 4 heads (head dim 32)
-    shared_encoder: bool = (
-        False  # sheet/MAAC: one encoder per agent; True = one encoder for all (homogeneous)
-    )
+    # authors' critic (shared_modules): one encoder and one twin-Q pair for all agents, per-agent queries;
+    # "per_agent": MAAC's per-agent encoders and heads (this package's old layout)
+    critic_sharing: Literal["shared", "per_agent"] = "shared"
     # MAAC: the other agents' actions in the actor loss are current-policy samples; "buffer" as in MADDPG
     other_actions: Literal["policy", "buffer"] = "policy"
 
@@ -199,6 +199,11 @@ class CTDEAgent(ABC):
         torch.save(state, Path(path))
 
     @classmethod
+    def _migrate_config(cls, config: dict[str, Any]) -> dict[str, Any]:
+        """Hyperparameters of a checkpoint written by an older version, in today's names."""
+        return config
+
+    @classmethod
     def load(cls, path: str | Path, device: str | torch.device = "cpu") -> Self:
         """Rebuild an agent saved by `save()` on `device` (the replay buffer comes via `load_replay`)."""
         state = torch.load(Path(path), map_location=device, weights_only=True)
@@ -206,7 +211,7 @@ class CTDEAgent(ABC):
             raise ValueError(f"{path} holds a {state['class']}, not a {cls.__name__}")
         init = dict(state["init"])
         init["action_low"], init["action_high"] = tuple(init["action_low"]), tuple(init["action_high"])
-        agent = cls(**init, device=device, **state["config"])
+        agent = cls(**init, device=device, **cls._migrate_config(dict(state["config"])))
         for name, sd in state["modules"].items():
             getattr(agent, name).load_state_dict(sd)
         for name, sd in state["optimizers"].items():
@@ -244,7 +249,7 @@ class MASAC(CTDEAgent):
         if self.critic_kind == "attention":
             self.critic: nn.Module = AttentionCritic(
                 self.n_agents, self.state_dim, self.scan_dim, ACTION_DIM, c.scan_features, c.scan_hidden,
-                c.attention_hidden, c.attention_heads, c.hidden, 2, c.shared_encoder,
+                c.attention_hidden, c.attention_heads, c.hidden, 2, c.critic_sharing,
             ).to(self.device)  # fmt: skip
         else:
             self.critic = self._make_mlp_critic(n_q=2)
@@ -274,6 +279,16 @@ class MASAC(CTDEAgent):
 
     def _init_kwargs(self) -> dict[str, Any]:
         return {**super()._init_kwargs(), "critic": self.critic_kind}
+
+    @classmethod
+    def _migrate_config(cls, config: dict[str, Any]) -> dict[str, Any]:
+        """Checkpoints from before `critic_sharing` held `shared_encoder` (False: per-agent encoders and
+        heads, i.e. today's "per_agent"; True: a shared encoder with per-agent heads, no longer built)."""
+        if "shared_encoder" in config and "critic_sharing" not in config:
+            if config.pop("shared_encoder"):
+                raise ValueError("checkpoint uses the removed shared_encoder=True critic layout")
+            config["critic_sharing"] = "per_agent"
+        return config
 
     def update(self) -> dict[str, float]:
         """One step on critic, actor and alpha, then the Polyak target update ({} before learning_starts)."""

@@ -2,8 +2,9 @@
 
 Layout: observations are (..., 52) = 12 state values then 40 scan sectors in [0, 1]; actions (..., 2)
 = (v, w). The critics take joint tensors obs (B, N, 52), act (B, N, 2) and return Q (B, N) per head.
-Per-agent weights are stored as (groups, in, out) tensors and applied with one batched matmul, so no
-Python loop over agents runs in a forward pass.
+The attention critic shares its encoder and twin Q heads across the agents (the authors' layout) or keeps
+them per agent; per-agent weights are stored as (groups, in, out) tensors and applied with one batched
+matmul, so no Python loop over agents runs in a forward pass.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ LOG_STD_MIN = math.log(1e-6)  # sigma in [1e-6, 1] (reference sheet, "Networks")
 LOG_STD_MAX = 0.0
 
 Activation = Literal["relu", "gelu"]
+CriticSharing = Literal["shared", "per_agent"]
 _ACTIVATIONS: dict[str, type[nn.Module]] = {"relu": nn.ReLU, "gelu": nn.GELU}
 
 
@@ -167,8 +169,15 @@ class ScanActor(nn.Module):
 class AttentionCritic(nn.Module):
     """MAAC critic (Iqbal & Sha 2019; thesis Sec. 4.4.2): encode, attend over the OTHER agents, twin Q.
 
-    e_i = LeakyReLU(W_i BN([s_i, a_i, f(scan_i)])); head h: k_j = W_k^h e_j, v_j = LeakyReLU(W_v^h e_j),
-    q_i = W_{q,i}^h e_i, x_i = sum_{j != i} softmax_j(q_i k_j / sqrt(d)) v_j; Q_i = MLP_i([e_i, x_i]).
+    e_i = LeakyReLU(W BN([s_i, a_i, f(scan_i)])); head h: k_j = W_k^h e_j, v_j = LeakyReLU(W_v^h e_j),
+    q_i = W_{q,i}^h e_i, x_i = sum_{j != i} softmax_j(q_i k_j / sqrt(d)) v_j; Q_i = MLP([e_i, x_i]).
+
+    sharing="shared" (default, the authors' critic): ONE scan encoder, one BatchNorm + encoder layer and one
+    pair of twin Q heads for all agents, applied to the N x B rows in one batched pass (the BatchNorm
+    statistics pool all agents' rows); only the queries are per agent.  "per_agent" (MAAC's original
+    layout): each agent has its own encoder layer (BatchNorm statistics per agent slot) and its own twin
+    heads, stored as (groups, in, out) weights and applied with one batched matmul.  Keys and values are
+    shared in both layouts.
     """
 
     def __init__(
@@ -183,13 +192,15 @@ class AttentionCritic(nn.Module):
         heads: int = 4,
         q_hidden: int = 256,
         n_q: int = 2,
-        shared_encoder: bool = False,
+        sharing: CriticSharing = "shared",
     ) -> None:
         super().__init__()
         if n_agents < 2:
             raise ValueError("the attention critic needs at least two agents (it attends over the others)")
         if hidden % heads:
             raise ValueError(f"hidden ({hidden}) must be divisible by heads ({heads})")
+        if sharing not in ("shared", "per_agent"):
+            raise ValueError(f"unknown sharing '{sharing}' (valid: shared, per_agent)")
         self.n, self.state_dim, self.heads, self.head_dim, self.n_q = (
             n_agents,
             state_dim,
@@ -197,30 +208,38 @@ class AttentionCritic(nn.Module):
             hidden // heads,
             n_q,
         )
-        self.shared_encoder = shared_encoder
+        self.sharing = sharing
+        shared = sharing == "shared"
         in_dim = state_dim + action_dim + scan_features
         self.in_dim = in_dim
-        g = 1 if shared_encoder else n_agents
+        g = 1 if shared else n_agents
         self.scan_encoder = ScanEncoder(scan_dim, scan_features, scan_hidden)
         self.bn = nn.BatchNorm1d(in_dim * g, affine=False)  # per-slot statistics when encoders are per agent
         self.encoder = BatchedLinear(g, in_dim, hidden)
         self.key = nn.Linear(hidden, hidden, bias=False)  # shared by all agents (all heads stacked)
         self.value = nn.Linear(hidden, hidden)
         self.query = BatchedLinear(n_agents, hidden, hidden, bias=False)  # one per agent
-        # twin heads per agent on [e_i || x_i]: 256 -> 256 -> 256 -> 1 (sheet; = two hidden layers of 256)
-        self.q1 = BatchedLinear(n_q * n_agents, 2 * hidden, q_hidden)
-        self.q2 = BatchedLinear(n_q * n_agents, q_hidden, q_hidden)
-        self.q3 = BatchedLinear(n_q * n_agents, q_hidden, 1)
+        # twin heads on [e_i || x_i]: 256 -> 256 -> 256 -> 1 (sheet; = two hidden layers of 256), one pair for
+        # all agents (shared) or one pair per agent
+        heads_q = n_q * g
+        self.q1 = BatchedLinear(heads_q, 2 * hidden, q_hidden)
+        self.q2 = BatchedLinear(heads_q, q_hidden, q_hidden)
+        self.q3 = BatchedLinear(heads_q, q_hidden, 1)
         self.register_buffer("mask", torch.eye(n_agents, dtype=torch.bool))
+
+    @property
+    def shared(self) -> bool:
+        """Whether the encoder and the twin Q heads are shared by the agents."""
+        return self.sharing == "shared"
 
     def encode(self, obs: torch.Tensor, act: torch.Tensor, feats: torch.Tensor | None = None) -> torch.Tensor:
         """obs (B, N, 52), act (B, N, 2) -> embeddings e (N, B, hidden); feats: precomputed scan features."""
         b, n = obs.shape[:2]
         feats = self.scan_encoder(obs[..., self.state_dim :]) if feats is None else feats
         x = torch.cat((obs[..., : self.state_dim], act, feats), dim=-1)  # (B, N, 24)
-        if self.shared_encoder:
-            x = self.bn(x.reshape(b * n, -1)).reshape(1, b * n, -1)
-            return F.leaky_relu(self.encoder(x)).reshape(b, n, -1).transpose(0, 1)
+        if self.shared:  # agent-major rows (N B, 24): one BatchNorm and one layer for every agent
+            x = self.bn(x.transpose(0, 1).reshape(n * b, -1)).reshape(1, n * b, -1)
+            return F.leaky_relu(self.encoder(x)).reshape(n, b, -1)
         x = self.bn(x.reshape(b, -1)).reshape(b, n, -1).transpose(0, 1)
         return F.leaky_relu(self.encoder(x))
 
@@ -240,10 +259,15 @@ class AttentionCritic(nn.Module):
         return x, w
 
     def q_values(self, e: torch.Tensor, x: torch.Tensor) -> tuple[torch.Tensor, ...]:
-        """Per-agent twin heads on [e_i || x_i] -> n_q tensors (B, N)."""
-        h = torch.cat((e, x), dim=-1).repeat(self.n_q, 1, 1)  # (n_q N, B, 2H)
-        out = self.q3(F.leaky_relu(self.q2(F.leaky_relu(self.q1(h)))))  # (n_q N, B, 1)
-        return tuple(out.reshape(self.n_q, self.n, -1).transpose(1, 2).unbind(0))
+        """Twin heads on [e_i || x_i] (shared: one pass over N B rows; per agent: grouped) -> n_q (B, N)."""
+        n, b = e.shape[:2]
+        h = torch.cat((e, x), dim=-1)  # (N, B, 2H)
+        if self.shared:
+            h = h.reshape(1, n * b, -1).expand(self.n_q, -1, -1)  # (n_q, N B, 2H)
+        else:
+            h = h.repeat(self.n_q, 1, 1)  # (n_q N, B, 2H)
+        out = self.q3(F.leaky_relu(self.q2(F.leaky_relu(self.q1(h)))))  # (n_q, N B, 1) or (n_q N, B, 1)
+        return tuple(out.reshape(self.n_q, n, b).transpose(1, 2).unbind(0))
 
     def forward(
         self,

@@ -34,7 +34,11 @@ V_MAX_CODE = 0.75  # the authors' code
 #: tracking cost, and D e^{-2 rate c} = R0 v^2 puts the break-even clearance at
 #: c = ln(D / (R0 v^2)) / (2 rate) beyond the offset: -0.046 m (inside the collision distance) for the code
 #: at v = 1, +0.069 m for D = 40. Measured on the bench trace (obstacle-blind RL stand-in, 20 episodes):
-#: D = 4 collides in 9, D = 40 in none.
+#: D = 4 collides in 9, D = 40 in none. Together with the distances to the collision boundary (offsets
+#: 0.15 m / 0.255 m) the proximity weight at a given raw distance is (40 / 4) e^{20 offset} = 201x the
+#: code's for obstacles and 1,640x for neighbours; a robot driven at 1 m/s straight at an obstacle or a
+#: standing neighbour stops 0.22 m outside the collision distance (0.37 m from an obstacle surface, 0.47 m
+#: centre to centre), the code's weights let it in (README, "Filter weights").
 D_THESIS_ORDER = 40.0
 D_CODE = 4.0
 

@@ -189,7 +189,9 @@ def _train(
                 else:
                     action = agent.act(obs, deterministic=False)
                 next_obs, _, terminated, truncated, info = env.step(action)
-                dones = np.full(len(action), float(terminated))  # a truncated episode bootstraps
+                # per-robot termination (the env's agent_dones, Sec. 4.4.1): a robot whose own collision or
+                # stuck rule did not fire bootstraps through the episode end, as on a truncation
+                dones = info["agent_dones"]
                 agent.store(obs, action, info["agent_rewards"], next_obs, dones)
                 update = agent.update()
                 stats.add(info, update)

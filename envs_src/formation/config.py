@@ -5,9 +5,11 @@ Fixed by the thesis or the authors' code (``/work/shared/reference/ch3_ch4_autho
 * 20 Hz unicycles, v in [0, 1.0] m/s (Sec. 4.6; the code's 0.75 is ``v_max=0.75``), w in [-0.75, 0.75];
 * 40 min-pooled lidar sectors, inf -> 5 m, divided by 5 (Sec. 4.6, code); arena walls at +-4.65 m (code);
 * rewards: formation -2 |d_ij - d_des| per neighbour (0 inside +-0.05), centroid -3.5 d(centroid, goal),
-  -7000 on collision or stuck, +300 when the centroid is within 0.2 m of the goal, each sparse term
-  replacing the dense ones (code); collision when the clearance is < 0.15 m (the code's min-scan rule);
-  stuck = 30 steps without moving at 2 decimals; 1500-step episodes; 200 steps per target at test time;
+  -7000 to the robot that collided or is stuck, +300 to every robot when the centroid is within 0.2 m of
+  the goal, each sparse term replacing the dense ones (code); collision when the clearance is < 0.15 m (the
+  code's min-scan rule); stuck = 30 steps without moving at 2 decimals; 1500-step episodes, ended for all
+  when any robot collides or is stuck (Sec. 4.6.1; the code's ``done.any()``); 200 steps per target at test
+  time;
 * resets: d_des from {1.0, 1.25, 1.5}, the three start boxes, yaw from {0, pi/2, -pi/2}, goals on the
   0.1 m grid randrange(-35, 35) / 10 (code).
 
@@ -22,7 +24,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["FormationConfig"]
+__all__ = ["TERMINAL_PENALTIES", "FormationConfig"]
+
+TERMINAL_PENALTIES = ("per_robot", "team")
 
 
 def _c(value: Any, why: str) -> Any:
@@ -67,7 +71,14 @@ class FormationConfig:
         0.5, "r_obs is zero beyond 0.5 m, where the filter's exp(-10 d) obstacle cost has also died out"
     )
     r_goal: float = _c(300.0, "+300 to every robot when the centroid reaches the goal (code)")
-    r_collision: float = _c(-7000.0, "-7000 to every robot on a collision or when stuck (code)")
+    r_collision: float = _c(
+        -7000.0, "-7000 to the robot that collided or is stuck (code: its own scan / stuck counter)"
+    )
+    terminal_penalty: str = _c(
+        "per_robot",
+        "per_robot: -7000 and done only for the robot whose own collision / stuck rule fired, the others "
+        "keep their dense reward (code, Sec. 4.4.1 r_i^collision); team: every robot (the old rule here)",
+    )
     # ---------------------------------------------------------------- episode
     goal_tolerance: float = _c(0.2, "goal reached when d(centroid, goal) < 0.2 m (code)")
     goal_low: float = _c(-3.5, "goal coordinates randrange(-35, 35) / 10: from -3.5 ... (code)")
@@ -83,6 +94,11 @@ class FormationConfig:
         30, "stuck: position unchanged for 30 steps in a row (code; turning in place counts); 0 = off"
     )
     stuck_decimals: int = _c(2, "positions compared after rounding to 2 decimals (code)")
+    stuck_ends_episode: bool = _c(
+        True,
+        "a stuck robot ends the training episode (Sec. 4.6.1); tests turn it off: there only the 200-step "
+        "target timeout ends a target (Table 4.6 note)",
+    )
     max_episode_steps: int = _c(1500, "MAX_STEPS = 1500 in training (authors' main.py)")
     target_timeout_steps: int = _c(200, "at test time a target times out after 200 steps (Table 4.6 note)")
     # ---------------------------------------------------------------- starts
@@ -128,7 +144,12 @@ class FormationConfig:
     spath_half_width: float = _c(2.25, "S-path: each bend is an ellipse arc of half-width 2.25 m ...")
     spath_half_height: float = _c(1.5, "... and half-height 1.5 m, so the S spans y in [-3, 3] m")
     spath_sweep_deg: float = _c(250.0, "each bend sweeps 250 degrees (an S, not two full circles)")
-    spath_targets: int = _c(12, "12 centroid targets per S-path, ~1.5 m apart along the curve (Fig. 4.8a)")
+    spath_targets: int = _c(
+        18,
+        "18 centroid targets per S-path, ~1 m apart: 18 x 200 steps x 0.05 s = 180 s, the only count that "
+        "fits Table 4.4's times (DMPC 162.7 s, MADDPG+MPC 164.9 +- 41 s need > 175 s; DMPC's 86.6 % timeouts "
+        "at 10 s each need <= 18); 12 was this package's old value",
+    )
     spath_starts: int = _c(15, "15 start configurations per path (Sec. 4.6.2.2, Table 4.4: 8 x 15 = 120)")
     spath_seed: int = _c(4044, "seed of the deterministic S-path starts (any fixed value)")
     config_d_des: float = _c(1.0, "d_des of the five Fig. 4.7 start configurations (the real robots' ~1 m)")
@@ -138,6 +159,10 @@ class FormationConfig:
             raise ValueError(f"lidar_beams ({self.lidar_beams}) must be a multiple of lidar_sectors")
         if min(self.dt, self.v_max, self.w_max, self.lidar_range, self.robot_radius) <= 0:
             raise ValueError("dt, v_max, w_max, lidar_range and robot_radius must be positive")
+        if self.terminal_penalty not in TERMINAL_PENALTIES:
+            raise ValueError(
+                f"terminal_penalty must be one of {TERMINAL_PENALTIES}, got {self.terminal_penalty!r}"
+            )
 
     @property
     def robot_collision_distance(self) -> float:

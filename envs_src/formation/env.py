@@ -19,20 +19,27 @@ other shape (a flat (2N,) array included), or a NaN or inf, raises ``ValueError`
 
 Reward per robot i (Sec. 4.4.1, the authors' code): dense ``r1 + r2 + r3 + r_obs`` with the formation
 terms ``-2 |d_ij - d_des|`` per neighbour (0 inside +-0.05), ``r3 = -3.5 d(centroid, goal)`` and
-``r_obs = -w_obs max(0, d_safe - obs_dist)``; -7000 to every robot on a collision or when stuck (the
-episode ends for all) and +300 to every robot when the centroid is within 0.2 m of the goal (a new goal
-is issued), each REPLACING the dense terms.  ``step`` returns the mean of the agent rewards (a scalar,
-for ``check_env``); ``info["agent_rewards"]`` has them per robot, ``info["reward_terms"]`` the terms
-(which sum to them), ``info["terminal"]`` is True on a collision / stuck step and ``info["sparse"]``
-whenever a sparse term replaced the dense ones (collision, stuck or goal): a wrapper adds the MPC
-penalty r4, r5 only when ``not info["sparse"]``.
+``r_obs = -w_obs max(0, d_safe - obs_dist)``; -7000 to robot i when ITS OWN collision or stuck rule fires
+(``terminal_penalty="per_robot"``, the code's per-robot scan / stuck counter; the other robots keep their
+dense reward on that step; ``"team"``: every robot gets -7000) and +300 to every robot when the centroid is
+within 0.2 m of the goal (a new goal is issued), each REPLACING the dense terms.  ``step`` returns the mean
+of the agent rewards (a scalar, for ``check_env``); ``info["agent_rewards"]`` has them per robot,
+``info["reward_terms"]`` the terms (which sum to them), ``info["agent_dones"]`` (N,) float the per-robot
+termination flags for the replay buffer (1 for the robots whose rule fired, every robot under ``"team"`` or
+when the last target of a list is reached; a robot that is not done bootstraps through the episode end like
+a truncation), ``info["agent_sparse"]`` (N,) where a sparse term replaced robot i's dense terms (a wrapper
+adds the MPC penalty r4, r5 only elsewhere), ``info["terminal"]`` is True on a collision / stuck step and
+``info["sparse"]`` when any robot's reward was sparse.
 
-Episodes end (terminated) on a collision (centre-to-surface clearance < 0.15 m or two centres closer than
-0.255 m, exact geometry) or when a robot is stuck (30 steps at the same position to 2 decimals), and
-are truncated after ``max_steps``.  With ``target_timeout_steps`` (test time, 200) a target not reached in
-that many steps counts in ``info["timeouts"]`` and the next target is issued.  With a finite target list
-(``n_targets``, the S-paths, the start configurations, ``options["goals"]``) the episode ends after the
-last target: terminated when it is reached, truncated when it times out (``info["path_done"]``;
+Episodes end for ALL robots (terminated) as soon as one robot collides (centre-to-surface clearance
+< 0.15 m or two centres closer than 0.255 m, exact geometry) or is stuck (30 steps at the same position to 2
+decimals) (Sec. 4.6.1, the code's ``done.any()``), and are truncated after ``max_steps``.
+``stuck_ends_episode=False`` (the default of the test sequences ``spath`` / ``configs``, and of every test
+trial in ``chapters/ch4_formation/evaluation.py``) keeps counting ``info["stuck"]`` but ends nothing: at test
+time only the target timeout ends a target.  With ``target_timeout_steps`` (test time, 200) a target not
+reached in that many steps counts in ``info["timeouts"]`` and the next target is issued.  With a finite
+target list (``n_targets``, the S-paths, the start configurations, ``options["goals"]``) the episode ends
+after the last target: terminated when it is reached, truncated when it times out (``info["path_done"]``;
 ``info["n_targets"]`` is the list's length, 0 = unlimited).
 
 Other ``info`` keys: ``goal_reached``, ``collision``, ``collided`` (N,), ``stuck``, ``cost`` (1.0 on a
@@ -44,7 +51,7 @@ Reset options (each applies to that episode only): ``scenario``, ``n_robots`` (t
 ``d_des``, ``states`` (N, 3), ``goal`` (first target, then random), ``goals`` (the finite target list),
 ``circles`` (M, 3) / ``segments`` (K, 4) (extra static obstacles replacing the scenario's), ``n_static``,
 ``n_dynamic``, ``path`` (0..7) and ``start`` (0..14) for ``spath``, ``start_config`` for ``configs``,
-``target_timeout_steps``, ``n_targets``.
+``target_timeout_steps``, ``n_targets``, ``stuck_ends_episode``.
 """
 
 from __future__ import annotations
@@ -198,11 +205,16 @@ class FormationEnv(gymnasium.Env):
     """Behaviour-based formation navigation of N lidar robots to centroid targets (Sec. 4.3-4.6).
 
     ``scenario``: one of :data:`~envs_src.formation.scenarios.SCENARIOS`; ``n_robots`` >= 3 (3 in training,
-    3..8 in Table 4.8); ``v_max`` overrides ``config.v_max`` (0.75 = the authors' code);
+    3..8 in Table 4.8); ``config``: a :class:`FormationConfig` or a dict of its fields (e.g. the chapter
+    YAML's ``env: {config: {spath_targets: 12}}``); ``v_max`` overrides ``config.v_max`` (0.75 = the
+    authors' code);
     ``target_timeout_steps``: None = the scenario's default (200 for ``spath``/``configs``, off otherwise),
     0 = off; ``n_targets``: end the episode after that many random targets (None = respawn forever);
     ``n_static`` / ``n_dynamic``: obstacle counts of ``mixed`` / ``dynamic``; ``max_steps``: truncation
-    (default 1500, or targets x timeout for a finite target list with timeouts).  Module docstring: details.
+    (default 1500, or targets x timeout for a finite target list with timeouts); ``terminal_penalty``
+    overrides ``config.terminal_penalty`` (``"per_robot"`` or ``"team"``); ``stuck_ends_episode``: None = the
+    scenario's default (off for ``spath``/``configs``, ``config.stuck_ends_episode`` otherwise).  Module
+    docstring: details.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": [], "render_fps": 20}
@@ -211,18 +223,23 @@ class FormationEnv(gymnasium.Env):
         self,
         n_robots: int = 3,
         scenario: str = "empty",
-        config: FormationConfig | None = None,
+        config: FormationConfig | dict[str, Any] | None = None,
         v_max: float | None = None,
         target_timeout_steps: int | None = None,
         n_targets: int | None = None,
         n_static: int | None = None,
         n_dynamic: int | None = None,
         max_steps: int | None = None,
+        terminal_penalty: str | None = None,
+        stuck_ends_episode: bool | None = None,
     ) -> None:
-        cfg = config or FormationConfig()
+        cfg = FormationConfig(**config) if isinstance(config, dict) else (config or FormationConfig())
         if v_max is not None:
             cfg = dataclasses.replace(cfg, v_max=float(v_max))
+        if terminal_penalty is not None:
+            cfg = dataclasses.replace(cfg, terminal_penalty=str(terminal_penalty))
         self.config = cfg
+        self.stuck_ends_episode = stuck_ends_episode
         if scenario not in SCENARIOS:
             raise KeyError(f"unknown scenario {scenario!r}; choose from {SCENARIOS}")
         self.scenario, self.n_targets, self.max_steps = scenario, n_targets, max_steps
@@ -233,7 +250,7 @@ class FormationEnv(gymnasium.Env):
         self._col_angles = self.lidar.relative_angles[self.lidar.column_beam]
         self._dmax = 2.0 * math.sqrt(2.0) * cfg.arena_half_size
         self._layout = arena_layout(cfg)
-        self._episode_scenario, self._timeout = scenario, 0
+        self._episode_scenario, self._timeout, self._stuck_ends = scenario, 0, cfg.stuck_ends_episode
         self._configure(int(n_robots))
         states = np.column_stack([self._spread_states(), np.zeros(self._n)])  # until the first reset
         self._new_scene(self._layout, states)
@@ -360,6 +377,10 @@ class FormationEnv(gymnasium.Env):
         if timeout is None:
             timeout = cfg.target_timeout_steps if scenario in _SEQUENCE_SCENARIOS else 0
         self._timeout = int(timeout)
+        stuck_ends = opts.get("stuck_ends_episode", self.stuck_ends_episode)
+        if stuck_ends is None:
+            stuck_ends = cfg.stuck_ends_episode and scenario not in _SEQUENCE_SCENARIOS
+        self._stuck_ends = bool(stuck_ends)
         n_targets = opts.get("n_targets", self.n_targets)
         self._episode_scenario = scenario
         self._new_scene(layout, states)
@@ -388,15 +409,17 @@ class FormationEnv(gymnasium.Env):
         self._collided = (self._clearance < cfg.collision_distance) | (
             self._min_robot_distance < cfg.robot_collision_distance
         )
+        stuck_robots = (self._still >= cfg.stuck_steps) if cfg.stuck_steps > 0 else np.zeros(n, dtype=bool)
+        stuck_robots &= ~self._collided
+        fired = self._collided | stuck_robots if self._stuck_ends else self._collided.copy()  # own rule, (N,)
         collision = bool(self._collided.any())
-        stuck = not collision and cfg.stuck_steps > 0 and bool((self._still >= cfg.stuck_steps).any())
-        reached = not (collision or stuck) and cdist < cfg.goal_tolerance
-        # rewards (Sec. 4.4.1): the dense terms, or a sparse term replacing them
+        stuck = not collision and bool(stuck_robots.any())
+        terminal = bool(fired.any())  # the episode ends for every robot (Sec. 4.6.1)
+        reached = not terminal and cdist < cfg.goal_tolerance
+        # rewards (Sec. 4.4.1): the dense terms, or a sparse term replacing them (per robot)
         terms = {k: np.zeros(n) for k in _TERMS}
-        if collision or stuck:
-            terms["collision"] += cfg.r_collision
-            rewards = terms["collision"].copy()
-        elif reached:
+        if reached:
+            sparse = np.ones(n, dtype=bool)
             terms["goal"] += cfg.r_goal
             rewards = terms["goal"].copy()
         else:
@@ -407,16 +430,26 @@ class FormationEnv(gymnasium.Env):
             terms["centroid"] -= cfg.centroid_weight * cdist
             terms["obstacle"] = obstacle
             rewards = formation.sum(axis=1) + obstacle + terms["centroid"]
+            sparse = fired if cfg.terminal_penalty == "per_robot" else np.full(n, terminal)
+            if terminal:  # -7000 replaces the dense terms of the robots it goes to
+                for k in ("formation_1", "formation_2", "centroid", "obstacle"):
+                    terms[k][sparse] = 0.0
+                terms["collision"][sparse] = cfg.r_collision
+                rewards[sparse] = cfg.r_collision
         # targets: goal reached or (test time) timed out -> the next target; a finite list may run out
-        timeout = not (collision or stuck or reached) and 0 < self._timeout <= self._target_steps
+        timeout = not (terminal or reached) and 0 < self._timeout <= self._target_steps
         finished = False
         if reached or timeout:
             self._goals += int(reached)
             self._timeouts += int(timeout)
             finished = self._advance_target()
-        terminated = collision or stuck or (finished and reached)
+        terminated = terminal or (finished and reached)
         truncated = not terminated and (finished or self._steps >= self._limit)
-        info = self._info(rewards, terms, reached, collision, stuck, timeout)
+        if cfg.terminal_penalty == "team" or (finished and reached):
+            dones = np.full(n, float(terminated))
+        else:
+            dones = fired.astype(np.float64)
+        info = self._info(rewards, terms, reached, collision, stuck, timeout, terminal, sparse, dones)
         info["path_done"] = finished
         return self._observe(), float(rewards.sum()) / n, terminated, truncated, info
 
@@ -588,12 +621,19 @@ class FormationEnv(gymnasium.Env):
         collision: bool = False,
         stuck: bool = False,
         timeout: bool = False,
+        terminal: bool = False,
+        sparse: np.ndarray | None = None,
+        dones: np.ndarray | None = None,
     ) -> dict[str, Any]:
+        n = self._n
+        sparse = np.zeros(n, dtype=bool) if sparse is None else sparse
         return {
             "agent_rewards": np.asarray(rewards, dtype=np.float64),
             "reward_terms": terms,
-            "terminal": collision or stuck,
-            "sparse": collision or stuck or reached,
+            "agent_dones": np.zeros(n) if dones is None else dones,
+            "agent_sparse": sparse,
+            "terminal": terminal,
+            "sparse": bool(sparse.any()),
             "goal_reached": reached,
             "collision": collision,
             "collided": self._collided,  # fresh arrays every step: no copies needed

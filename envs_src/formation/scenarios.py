@@ -10,8 +10,9 @@ The thesis shows the scenarios only as pictures, so the layouts are our choices 
   wall section (1-2 m), with >= 0.8 m free gaps between bounding circles (Table 4.3);
 * ``dynamic``: 3 or 4 cylinders (r = 0.2 m) moving at 0.1-0.3 m/s in straight lines and bouncing off
   the walls (they pass through each other and ignore the robots; Table 4.3);
-* ``spath``: 8 S-shaped sequences of 12 centroid targets (a base S of two 250-degree ellipse arcs and
-  its images under the 8 symmetries of the square: 4 rotations x mirror) x 15 seeded starts (Table 4.4);
+* ``spath``: 8 S-shaped sequences of 18 centroid targets ~1 m apart (a base S of two 250-degree ellipse
+  arcs and its images under the 8 symmetries of the square: 4 rotations x mirror) x 15 seeded starts
+  (Table 4.4; 18 x 200 steps = 180 s, see ``FormationConfig.spath_targets``);
 * ``configs``: the five start configurations of Fig. 4.7 / Table 4.5, each with one centroid target.
 
 Obstacle arrays: circles (M, 3) = (x, y, r), segments (K, 4) = (ax, ay, bx, by), the arena walls included.

@@ -3,11 +3,12 @@
 # thesis leaves open, with its reason on the same line (listed in the chapter README).
 env:                              # keywords of envs_src.formation.FormationEnv (its config lists them all)
   n_robots: 3                     # Sec. 4.6: three robots in training
-filter: {}                        # FilterConfig defaults = Eq. 4.2 with the authors' weights (safety_filter.py)
+  terminal_penalty: per_robot     # code, Sec. 4.4.1: -7000 + done for the robot whose rule fired (team: all)
+filter: {}                        # FilterConfig defaults (safety_filter.py): Eq. 4.2, code R0, R; D = 40
 dmpc: {}                          # DMPCConfig defaults (dmpc.py)
 mpc_deviation_weight: 5.0         # code: r4, r5 = -5 |v_RL - v_MPC|, -5 |w_RL - w_MPC| (Sec. 4.4.3 penalty)
 agents:                           # hyperparameters on top of MASACConfig / MADDPGConfig defaults (Sec. 4.5)
-  masac: {}
+  masac: {critic_sharing: shared} # code: one encoder + twin-Q pair for all agents (per_agent: old)
   maddpg: {}
 stages:                           # Sec. 4.6.2: two stages; stage 2 adds obstacles and starts from stage 1
   stage1: {scenario: empty}
@@ -24,10 +25,12 @@ methods:
 evaluation:                       # Sec. 4.6.2-4.6.6 test protocols
   goal_trials: 1000               # Tables 4.1 / 4.2: 1,000 single-goal trials
   target_timeout_steps: 200       # Table 4.6: 200 steps (10 s at 20 Hz) per target, then a timeout
+  stuck_ends_trial: false         # Table 4.6 note: only the timeout ends a target (true: stuck ends a trial)
   static_counts: [4, 5, 6, 7, 8]  # Table 4.3: 4-8 static obstacles of mixed shapes
   dynamic_counts: [3, 4]          # Table 4.3: 3 and 4 dynamic obstacles
   obstacle_trials: 1000           # thesis silent for Table 4.3: the 1,000 trials of Tables 4.1/4.2
-  spath_paths: 8                  # Table 4.4: eight S-shaped paths
+  spath_paths: 8                  # Table 4.4: eight S-shaped paths of 18 targets (env spath_targets: 18 x
+                                  # 200 steps x 0.05 s = 180 s: the count Table 4.4's 162.7 / 164.9 s fit)
   spath_starts: 15                # Table 4.4: 15 starts per path
   config_trials: 2                # Table 4.5: each configuration tested twice
   team_sizes: [3, 4, 5, 6, 7, 8]  # Table 4.8
