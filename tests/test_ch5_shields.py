@@ -90,3 +90,27 @@ def test_sector_misses_are_no_obstacles(static, dynamic) -> None:
     parked = dynamic.park(pts, d)
     assert np.allclose(parked[0], (1.0, 0.0)) and np.allclose(parked[1:], PARK)
     assert solve_time_stats([0.001, 0.002])["median_ms"] == pytest.approx(1.5)
+
+
+def test_shields_predict_with_the_euler_model_of_eq_5_1(static, dynamic) -> None:
+    """Sec. 5.3.2: x_{t+1} = x_t + (v cos theta, v sin theta, w) dt, not an RK4 arc (issue 18)."""
+    from chapters.ch5_shield.config import load_config
+
+    assert load_config().shield.integrator == "euler" and SETTINGS.integrator == "euler"
+    dt = SETTINGS.horizon_s / SETTINGS.horizon_steps
+    pts = np.array([[1.0, 0.6], [-3.0, 3.0], [-3.0, -3.0], [3.0, -3.0]])
+    for shield in (static, dynamic):
+        assert shield.solver.config.integrator == "euler"
+        shield.reset()
+        sol = shield.solver.solve(
+            np.array([0.0, 0.0, 0.2]), (0.0, 0.0), pts if shield is dynamic else pts[:1], u_ref=(0.9, 0.6),
+            weights=shield.solver.config.weights.model_copy(update={"r0": (1.0, 1.0), "w_obst": [0.1] * 4})
+            if shield is dynamic else None,
+        )  # fmt: skip
+        assert sol.success
+        for k in range(SETTINGS.horizon_steps):
+            x, (v, w) = sol.states[k], sol.controls[k]
+            euler = x + dt * np.array([v * np.cos(x[2]), v * np.sin(x[2]), w])
+            assert np.allclose(sol.states[k + 1], euler, atol=1e-6)
+    rk4 = DynamicShield(SETTINGS.model_copy(update={"integrator": "rk4"}))
+    assert rk4.solver.config.integrator == "rk4"

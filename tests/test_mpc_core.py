@@ -13,6 +13,8 @@ from chapters.common.mpc import (
     MPCSolver,
     MPCWeights,
     ObstacleModel,
+    build_ocp,
+    discrete_function,
     exact_step,
     rk4_function,
     simulate_closed_loop,
@@ -243,3 +245,83 @@ def test_config_rejects_bad_values() -> None:
     with pytest.raises(ValueError):
         MPCConfig(horizon=30)  # StrictModel: unknown key
     assert MPCConfig(obstacle_models=["hard"]).obstacle_models == [ObstacleModel.HARD]
+
+
+# ---------------------------------------------------------------- (6) integrator, initial guess, cost scaling
+def _euler(x, u, dt: float) -> np.ndarray:
+    x, u = np.asarray(x, dtype=float), np.asarray(u, dtype=float)
+    return x + dt * np.array([u[0] * math.cos(x[2]), u[0] * math.sin(x[2]), u[1]])
+
+
+def test_euler_map_is_x_plus_dt_f() -> None:
+    f = discrete_function(0.2, "euler")
+    for x, u in [((0.0, 0.0, 0.0), (0.5, 0.0)), ((1.0, -1.0, 2.0), (0.3, 0.7)), ((0, 0, -3.0), (1.0, -0.75))]:
+        assert np.allclose(np.asarray(f(x, u)).ravel(), _euler(x, u, 0.2), atol=1e-12)
+    # it is not the RK4 map: with turning, Eq. (5.1) differs from the arc by ~v dt * w dt / 2
+    rk4 = np.asarray(rk4_function(0.2)((0, 0, 0), (1.0, 0.75))).ravel()
+    assert np.abs(rk4 - _euler((0, 0, 0), (1.0, 0.75), 0.2)).max() > 1e-2
+
+
+def test_euler_integrator_option_predicts_with_eq_5_1() -> None:
+    cfg = MPCConfig(
+        integrator="euler", horizon_steps=10, horizon_s=2.0, v_bounds=(0.0, 1.0), w_bounds=(-0.75, 0.75),
+        detour=False, tol=1e-9,
+    )  # fmt: skip
+    assert MPCConfig().integrator == "rk4"  # chapter-3 default unchanged
+    sol = MPCSolver(cfg).solve((0.0, 0.0, 0.3), (1.5, 1.2), [(0.8, 0.2)])
+    assert sol.success
+    for k in range(cfg.horizon_steps):
+        assert np.allclose(sol.states[k + 1], _euler(sol.states[k], sol.controls[k], cfg.dt), atol=1e-7)
+    assert _gaps(sol, cfg.dt) > 1e-4  # an RK4 prediction would close these gaps
+
+
+def test_authors_zero_guess_starts_every_solve_from_x0_and_zero_controls() -> None:
+    ctl = MPCSolver(initial_guess="authors_zero", detour=False)
+    seen = []
+    run = ctl._run
+
+    def spy(nlpsol, args):
+        seen.append(args)
+        return run(nlpsol, args)
+
+    ctl._run = spy  # type: ignore[method-assign]
+    state = np.array([0.2, -0.1, 0.4])
+    first = ctl.solve(state, (2.0, 0.5), [(1.0, 1.0)])
+    state2 = exact_step(state, first.action, 0.05)
+    second = ctl.solve(state2, (2.0, 0.5), [(1.0, 1.0)])
+    assert first.success and second.success
+    assert first.guess == second.guess == "zero"  # the default would be 'cold', then 'warm'
+    for args, x0 in zip(seen, (state, state2), strict=True):
+        xs, us = ctl.ocp.split(args["x0"], x0)
+        assert np.allclose(xs, np.tile(x0, (31, 1))) and np.allclose(us, 0.0)
+        assert "lam_x0" not in args and "lam_g0" not in args
+    assert ctl.guess_counts["zero"] == 2
+    warm = MPCSolver(detour=False)
+    warm.solve(state, (2.0, 0.5), [(1.0, 1.0)])
+    assert warm.solve(state2, (2.0, 0.5), [(1.0, 1.0)]).guess == "warm"
+
+
+def test_guess_counts_record_the_stall_trap_detour() -> None:
+    ctl = MPCSolver()
+    res = simulate_closed_loop(ctl, (0.0, 0.0, 0.0), (2.5, 0.0), [(1.25, 0.0, OBST_R)], steps=40)
+    assert ctl.guess_counts["detour"] == sum(s.guess == "detour" for s in res.solutions) > 0
+    assert sum(ctl.guess_counts.values()) == ctl.n_solves
+
+
+def test_stage_cost_scaling_dt_scales_stage_terms_only() -> None:
+    rng = np.random.default_rng(0)
+    ocps = {m: build_ocp(MPCConfig(stage_cost_scaling=m)) for m in ("none", "dt")}
+    layout = ocps["none"].layout
+    w = rng.normal(size=ocps["none"].n_w)
+    pts = np.array([[0.3, 0.2]])
+
+    def cost(mode: str, weights: MPCWeights) -> float:
+        p = layout.pack((0.1, 0.0, 0.2), (1.0, 1.0, 0.5), (1.0, 1.0, 0.5), pts, weights, 0.17, 0.3)
+        return float(ocps[mode].cost_fn(w, p))
+
+    stage_only = MPCWeights(q_e=(0.0, 0.0, 0.0), d_e=0.0)
+    terminal_only = MPCWeights(q=(0.0, 0.0, 0.0), r=(0.0, 0.0), d=0.0)
+    dt = MPCConfig().dt
+    assert cost("dt", stage_only) == pytest.approx(dt * cost("none", stage_only), rel=1e-12)
+    assert cost("dt", terminal_only) == pytest.approx(cost("none", terminal_only), rel=1e-12)
+    assert MPCConfig().stage_cost_scaling == "none"  # Eq. (3.2a) as a plain sum stays the default

@@ -132,6 +132,7 @@ class GPS(OffPolicyAlgorithm):
         self._stats = LossStats()
         self.mpc_solves = 0
         self.mpc_failures = 0
+        self.mpc_detours = 0  # solves answered from the stall-trap detour guess
         if _init_setup_model:
             self._setup_model()
 
@@ -162,6 +163,8 @@ class GPS(OffPolicyAlgorithm):
             sol = teacher.last
             self.mpc_solves += 1
             self.mpc_failures += int(sol is not None and not sol.success)
+            detour = sol is not None and sol.guess == "detour"
+            self.mpc_detours = getattr(self, "mpc_detours", 0) + int(detour)
             if sol is not None:
                 self._stats.add("mpc_solve_ms", 1e3 * sol.solve_time_s)
             buffer_action[i] = np.clip(self.policy.scale_action(u[None]), -1.0, 1.0)[0]
@@ -202,4 +205,6 @@ class GPS(OffPolicyAlgorithm):
     def log_quantities(self) -> dict[str, float]:
         """Mean regression loss, solve time (ms) and MPC-vs-network gap since the last row; MPC counts."""
         out = self._stats.means(("gps_loss", "mpc_solve_ms", "mpc_tracking_gap"))
-        return {**out, "mpc_failures": float(self.mpc_failures), "mpc_solves": float(self.mpc_solves)}
+        counts = {"mpc_failures": self.mpc_failures, "mpc_solves": self.mpc_solves}
+        counts["mpc_detours"] = getattr(self, "mpc_detours", 0)
+        return {**out, **{k: float(v) for k, v in counts.items()}}

@@ -88,6 +88,7 @@ class GuidedAlgorithm:
         self._window = {"steps": 0, "mpc_steps": 0, "solve_s": 0.0, "solves": 0}
         self.mpc_solves = 0
         self.mpc_failures = 0
+        self.mpc_detours = 0  # solves answered from the stall-trap detour guess
 
     # -- the teacher -------------------------------------------------------------------------------
     def teacher(self, i: int = 0) -> MPCTeacher:
@@ -143,6 +144,8 @@ class GuidedAlgorithm:
                 sol = teacher.last
                 self.mpc_solves += 1
                 self.mpc_failures += int(sol is not None and not sol.success)
+                detour = sol is not None and sol.guess == "detour"
+                self.mpc_detours = getattr(self, "mpc_detours", 0) + int(detour)
                 self._window["solve_s"] += sol.solve_time_s if sol is not None else 0.0
                 self._window["solves"] += 1
                 scaled = np.clip(self.policy.scale_action(u[None]), -1.0, 1.0)[0]
@@ -174,7 +177,8 @@ class GuidedAlgorithm:
     # -- logging -----------------------------------------------------------------------------------
     def log_quantities(self) -> dict[str, float]:
         """MPC rate for the next episode, MPC share of episodes (so far) and of steps (since the last row),
-        cumulative MPC solves and failures, mean solve time (ms), recent RL-only and MPC-only returns."""
+        cumulative MPC solves, failures and stall-trap detour solves, mean solve time (ms), recent RL-only
+        and MPC-only returns."""
         w = self._window
         out = {
             "mpc_rate": self.selector.rate(),
@@ -183,6 +187,7 @@ class GuidedAlgorithm:
             "mpc_step_fraction": w["mpc_steps"] / w["steps"] if w["steps"] else float("nan"),
             "mpc_failures": float(self.mpc_failures),
             "mpc_solves": float(self.mpc_solves),
+            "mpc_detours": float(getattr(self, "mpc_detours", 0)),
             "mpc_solve_ms": 1e3 * w["solve_s"] / w["solves"] if w["solves"] else float("nan"),
             "rl_episode_return": float(np.mean(self._returns[RL])) if self._returns[RL] else float("nan"),
             "mpc_episode_return": float(np.mean(self._returns[MPC])) if self._returns[MPC] else float("nan"),

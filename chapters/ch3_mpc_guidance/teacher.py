@@ -6,8 +6,9 @@ robot, while the RL uses only partial observations"). Obstacle points (`TeacherS
 
 * ``scan``: the authors' single point pos + min_scan (cos, sin)(yaw + beam angle) (reference sheet);
 * ``nearest``: the geometric nearest obstacle-surface point (dist_k of Eq. 3.2a read literally);
-* ``scan_sectors`` (default): the ``n_points`` nearest of the 20 sector-minimum beams, each a Gaussian
-  term of Eq. (3.2a); with one point the dynamic world's teacher collided in every test episode.
+* ``scan_sectors`` (default): the ``n_points`` (4) nearest of the 20 sector-minimum beams, all inside one
+  obstacle term D (sum_j exp(-|p - o_j|^2 / s^2))^2 per node; with one point (Eq. 3.2a's single nearest
+  obstacle, ``n_points: 1``) the dynamic world's teacher collided in every test episode.
 
 Beams at the lidar's maximum range hit nothing and give no point. A failed solve is counted and answered
 by the solver core's fallback (previous plan, else stop), so a demonstration episode never crashes.
@@ -61,6 +62,7 @@ class MPCTeacher:
         self.n_solves = 0
         self.n_failures = 0
         self.solve_time_s = 0.0
+        self.n_detours = 0  # solves answered from the stall-trap detour guess (core `guess` == 'detour')
         self.last: MPCSolution | None = None
 
     @property
@@ -81,14 +83,16 @@ class MPCTeacher:
         sol = self.solver.solve(env.state, env.goal, pts, u_ref=u_ref)
         self.n_solves += 1
         self.n_failures += int(not sol.success)
+        self.n_detours += int(sol.guess == "detour")
         self.solve_time_s += sol.solve_time_s
         self.last = sol
         return np.asarray(sol.action, dtype=float)
 
     def stats(self) -> dict[str, float]:
-        """Solves, failures and mean solve time (ms) so far."""
+        """Solves, failures, stall-trap detour solves and mean solve time (ms) so far."""
         mean = 1e3 * self.solve_time_s / self.n_solves if self.n_solves else float("nan")
-        return {"solves": self.n_solves, "failures": self.n_failures, "solve_ms": mean}
+        counts = {"solves": self.n_solves, "failures": self.n_failures, "detours": self.n_detours}
+        return {**counts, "solve_ms": mean}
 
 
 def run_teacher_episode(env: Any, teacher: MPCTeacher, seed: int | None = None) -> dict[str, float]:
@@ -96,6 +100,7 @@ def run_teacher_episode(env: Any, teacher: MPCTeacher, seed: int | None = None) 
     _, _ = env.reset(seed=seed)
     teacher.reset()
     total, steps, t0 = 0.0, 0, time.perf_counter()
+    detours0, failures0 = teacher.n_detours, teacher.n_failures
     while True:
         action = teacher.act(env.unwrapped)
         _, reward, terminated, truncated, info = env.step(action)
@@ -108,5 +113,8 @@ def run_teacher_episode(env: Any, teacher: MPCTeacher, seed: int | None = None) 
         "steps": steps,
         "goals": float(info.get("goals_reached", 0)),
         "collision": float(bool(info.get("collision", False))),
+        "stuck": float(bool(info.get("stuck", False))),
+        "detour_solves": float(teacher.n_detours - detours0),
+        "failures": float(teacher.n_failures - failures0),
         "steps_per_s": steps / max(time.perf_counter() - t0, 1e-9),
     }

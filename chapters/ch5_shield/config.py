@@ -24,6 +24,7 @@ class ShieldSettings(StrictModel):
     r0_static: Pair = (1.0, 1.0)
     safety_distance: float = Field(0.35, gt=0)
     inverse_distance_eps: float = Field(0.05, gt=0)
+    integrator: Literal["euler", "rk4"] = "euler"  # Eq. (5.1): x_{t+1} = x_t + B(theta_t) a_t dt
     solver: Literal["fatrop", "ipopt"] = "fatrop"
     jit: bool = True
     max_iter: int = Field(50, ge=1)
@@ -33,7 +34,7 @@ class ShieldSettings(StrictModel):
 class SupervisorSettings(StrictModel):
     """The supervisor SAC agent: weight ranges, Eq. (5.4) reward, the Sec. 5.3.5 protocol."""
 
-    r0_range: Pair = (0.1, 10.0)
+    r0_range: Pair = (0.01, 10.0)  # was (0.1, 10): no fixed R0 >= 0.1 reached 0 collisions in arenas b, c
     w_obst_range: Pair = (0.001, 1.0)
     r_collision: float = Field(10.0, gt=0)
     r_goal: float = Field(10.0, ge=0)

@@ -6,6 +6,8 @@
   R0 and the M weights are solve-time parameters set every step (one compiled problem).
 
 Both track the task agent's action u_RL (first term of Eq. 5.2a/5.3a) and have no goal term: q = q_e = 0.
+Both predict with the explicit Euler model of Eq. (5.1), x + dt (v cos theta, v sin theta, w)
+(``ShieldSettings.integrator``; ``rk4`` is the option), while the env moves the robot along the exact arc.
 A failed solve is counted (``n_failures``) and answered by the core's documented fallback: the action the last
 successful plan scheduled for now, else stop (v = w = 0), i.e. the "freezing robot" of Fig. 1.5.
 Sector beams that hit nothing (reading the lidar range) are no obstacles: they are parked far away.
@@ -55,6 +57,7 @@ class _Shield:
                 obstacle_models=[model],
                 safety_distance=s.safety_distance,
                 inverse_distance_eps=s.inverse_distance_eps,
+                integrator=s.integrator,
                 tracking=True,
                 v_bounds=V_BOUNDS,
                 w_bounds=W_BOUNDS,

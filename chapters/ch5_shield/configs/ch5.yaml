@@ -7,12 +7,13 @@ shield:
   r0_static: [1.0, 1.0]        # open: MPC_TUNED's fixed R0, 20x R so u_0 tracks u_RL whenever it is feasible
   safety_distance: 0.35        # open: delta of Eq. 5.2f = robot radius 0.2 m + 0.15 m (a full-speed step is 0.2 m)
   inverse_distance_eps: 0.05   # open: 1/sqrt(d^2 + eps^2) keeps Eq. 5.3a finite at d = 0 (5 cm << delta)
+  integrator: euler            # Eq. 5.1: the shield predicts x + B(theta) a dt (explicit Euler); rk4 = option
   solver: fatrop               # acados is replaced by CasADi + FATROP (the shared MPC core)
   jit: true                    # open: compiled NLP functions (a few s per run) for ~1 ms solves
   max_iter: 50                 # open: a 5 Hz shield gets 50 interior-point iterations, then counts a failure
   tol: 1.0e-6                  # shared-core default
 supervisor:
-  r0_range: [0.1, 10.0]        # open: R0 = 10^(a) log-mapped from a in [-1,1]: 0.1 (loose) .. 10 (tight tracking)
+  r0_range: [0.01, 10.0]       # open: log-mapped; R0 < 0.1 needed for 0 collisions in b, c (README)
   w_obst_range: [0.001, 1.0]   # open: w_obst log-mapped: 1e-3 (sector ignored) .. 1 (dominates R0 within ~0.3 m)
   r_collision: 10.0            # open: r_collision of Eq. 5.4 = r_goal of Eq. 5.5 (the task agent's largest reward)
   r_goal: 10.0                 # open: Fig. 5.4 goal-information arm's goal reward, = r_goal of the task agent

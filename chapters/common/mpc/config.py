@@ -50,6 +50,12 @@ class MPCConfig(StrictModel):
     horizon_steps: int = Field(30, ge=2)  # N (Table 3.1)
     horizon_s: float = Field(6.0, gt=0)  # T, so dt = T / N = 0.2 s (Table 3.1)
     rk4_substeps: int = Field(1, ge=1)  # RK4 steps per interval (reference: 3); 1 step errs < 1e-7 m here
+    # shooting map F of Eq. (3.2c)/(5.2c): 'rk4' (chapter 3, the authors' ERK 4) or 'euler', x + dt f(x, u),
+    # the discrete model of Eq. (5.1) (chapter-5 shields); Euler takes one step per interval (no substeps)
+    integrator: Literal["rk4", "euler"] = "rk4"
+    # 'none': Eq. (3.2a) as a plain sum over the nodes; 'dt': stage terms (k < N) times dt, terminal not, as
+    # an acados NONLINEAR_LS cost is scaled by default (the authors' teacher; see ocp.py)
+    stage_cost_scaling: Literal["none", "dt"] = "none"
     control_period_s: float = Field(0.05, gt=0)  # time between two solves (20 Hz, Sec. 3.5); warm-start shift
     n_obstacles: int = Field(1, ge=1)  # K obstacle points (build-time size); unused ones are parked
     obstacle_models: list[ObstacleModel] = Field(default_factory=lambda: [ObstacleModel.GAUSSIAN])
@@ -72,6 +78,10 @@ class MPCConfig(StrictModel):
     max_iter: int = Field(100, ge=1)
     tol: float = Field(1e-6, gt=0)
     warm_start: bool = True  # start each solve from the time-shifted previous solution
+    # 'warm': the time-shifted previous plan and its multipliers (straight line on a first solve, or with
+    # warm_start off); 'authors_zero': every solve from x_k = x0 for all k and u = 0, no multipliers, as the
+    # authors' acados teacher is initialised at each call (reference sheet)
+    initial_guess: Literal["warm", "authors_zero"] = "warm"
     fallback: Literal["previous_plan", "stop"] = "previous_plan"  # failed solve: last plan's action, or stop
     detour: bool = True  # side-committed initial guess when an obstacle blocks the goal line (stall trap)
     detour_trigger: float = Field(0.3, gt=0)  # a point closer than this to the robot-goal line blocks it

@@ -3,8 +3,9 @@
 Decision vector, stage-wise as FATROP needs it: w = [u_0, x_1, u_1, x_2, ..., u_{N-1}, x_N]. The measured
 state x_0 is a parameter, not a variable (constraint 3.2b is substituted), so no state bound can make the
 current state infeasible. Constraint rows, stage-wise: gap_0, gap_1, path_1, ..., gap_{N-1}, path_{N-1},
-path_N, where gap_k = x_{k+1} - F(x_k, u_k) (Eq. 3.2c, RK4 map F) and path_k are the optional hard obstacle
-rows of node k (Eq. 5.2f).
+path_N, where gap_k = x_{k+1} - F(x_k, u_k) (Eq. 3.2c; F the RK4 map, or with `integrator='euler'` the
+explicit Euler map x + dt f(x, u) of Eq. 5.1) and path_k are the optional hard obstacle rows of node k
+(Eq. 5.2f).
 
 Cost, the NONLINEAR_LS structure of the authors' teacher written out as a plain sum over the nodes (Eq. 3.2a):
     stage k < N: ||(x, y, phi)_k - ref||^2_Q + ||u_k||^2_R + D o_k^2 (tracking: k=0 has ||u_0 - u_ref||^2_R0)
@@ -15,8 +16,12 @@ node (INVERSE_DISTANCE, Eq. 5.3a) plus D_exp sum_j exp(-rate (dist_kj - offset_j
 with M keep points c_m, w_keep sum_m (|p_k - c_m| - rho)^2 on every node (keep distance rho to those points).
 The exponential and keep terms use the smooth distance sqrt(d^2 + eps^2). Node-0 state terms only depend on
 parameters: constants in the cost.
-acados' factor 1/2 on least-squares costs is dropped (it scales every term alike), and stage terms are not
-multiplied by dt (Eq. 3.2a is a plain sum; Table 3.1's weights are read that way).
+acados' factor 1/2 on least-squares costs is dropped (it scales every term alike). By default stage terms are
+not multiplied by dt (Eq. 3.2a is a plain sum; Table 3.1's weights are read that way). acados' generated
+solver scales every stage cost k < N by its time step (cost model "scaling" = dt) and leaves the terminal
+cost unscaled, so the authors' teacher weighted its stage terms dt = 0.2 times less against the terminal
+ones; `stage_cost_scaling='dt'` builds that weighting (all stage terms, tracking and obstacle terms
+included, times dt; the terminal node's terms unscaled).
 All weights, references, obstacle points, s and delta are parameters, so nothing is rebuilt per step.
 """
 
@@ -29,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 from chapters.common.mpc.config import MPCConfig, MPCWeights, ObstacleModel
-from chapters.common.mpc.unicycle import NU, NX, rk4_step
+from chapters.common.mpc.unicycle import NU, NX, discrete_step
 
 _PARAM_BLOCKS = (
     ("x_init", lambda k: NX),  # measured state, Eq. (3.2b)
@@ -214,6 +219,7 @@ def build_ocp(config: MPCConfig) -> OCP:
     x_idx = np.array([[k * (NU + NX) + NU + i for i in range(NX)] for k in range(n)])
 
     hard = ObstacleModel.HARD in models
+    stage_scale = config.dt if config.stage_cost_scaling == "dt" else 1.0  # acados' default: stage x dt
     cost = ca.SX(0)
     g_parts: list[ca.SX] = []
     gap_rows, hard_rows = [], []
@@ -225,16 +231,18 @@ def build_ocp(config: MPCConfig) -> OCP:
             extra += _keep_term(pos, par, config)
         if k < n:
             err = x[k] - par["ref"]
-            cost += ca.dot(par["q"], err**2) + par["d"] * o**2 + extra
+            stage = ca.dot(par["q"], err**2) + par["d"] * o**2 + extra
             if config.tracking and k == 0:
-                cost += ca.dot(par["r0"], (u[0] - par["u_ref"]) ** 2)
+                stage += ca.dot(par["r0"], (u[0] - par["u_ref"]) ** 2)
             else:
-                cost += ca.dot(par["r"], u[k] ** 2)
+                stage += ca.dot(par["r"], u[k] ** 2)
+            cost += stage_scale * stage
         else:
             err = x[k] - par["ref_e"]
             cost += ca.dot(par["q_e"], err**2) + par["d_e"] * o**2 + extra
         if k < n:  # gap-closing rows x_{k+1} - F(x_k, u_k), sign as FATROP requires
-            g_parts.append(x[k + 1] - rk4_step(x[k], u[k], config.dt, config.rk4_substeps))
+            step = discrete_step(x[k], u[k], config.dt, config.integrator, config.rk4_substeps)
+            g_parts.append(x[k + 1] - step)
             gap_rows.append(list(range(row, row + NX)))
             row += NX
         if hard and k >= 1:  # path rows of node k (k = 0 is the measured state: nothing to decide)

@@ -1,5 +1,12 @@
 """Receding-horizon solver around the OCP: warm start, stall-trap detour, stats, counted fallbacks.
 
+Initial guess (`config.initial_guess`): 'warm' (default) starts each solve from the previous plan shifted by
+the time elapsed, with its multipliers (a straight-line drive to the goal when there is no plan, or with
+`warm_start` off: 'cold'); 'authors_zero' starts every solve from x_k = x0 for all nodes and u = 0 without
+multipliers, as the authors' acados teacher does ('zero'). With `detour` on, a guess that stalls in front of
+an obstacle on the goal line is replaced by the side-committed detour guess(es) (guess.py). `guess_counts`
+counts, over the solver's life, which guess the kept solution came from.
+
 A failed solve (solver status not successful, non-finite output, or a CasADi exception) is never silent: it is
 counted (`n_failures`), logged as a warning, and answered with a documented fallback flagged in the result:
 the action the last successful plan scheduled for the current time (`fallback_kind='previous_plan'`), or,
@@ -61,7 +68,7 @@ class MPCSolution:
     controls: np.ndarray  # (N, 2) predicted controls
     fallback: bool  # True when `action` is not the solver's u_0
     fallback_kind: str  # '' | 'previous_plan' | 'stop'
-    guess: str  # initial guess used: 'warm' | 'cold' | 'detour'
+    guess: str  # initial guess used: 'warm' | 'cold' | 'zero' | 'detour'
 
 
 def solver_options(config: MPCConfig, ocp: OCP, warm: bool = True, jit: bool | None = None) -> dict[str, Any]:
@@ -163,10 +170,11 @@ class MPCSolver:
         self.config = MPCConfig.model_validate({**base, **overrides})
         self.ocp = build_ocp(self.config)
         cfg, t0 = self.config, time.perf_counter()
-        opts = solver_options(cfg, self.ocp, warm=cfg.warm_start)
+        warm = cfg.warm_start and cfg.initial_guess == "warm"  # 'authors_zero' never passes multipliers
+        opts = solver_options(cfg, self.ocp, warm=warm)
         self._nlpsol = ca.nlpsol("mpc", cfg.solver, self.ocp.nlp, opts)
-        self._cold = self._nlpsol  # instance for cold and detour guesses (no dual information)
-        if cfg.solver == "ipopt" and cfg.warm_start:  # plain IPOPT, not JIT-compiled: used once an episode
+        self._cold = self._nlpsol  # instance for cold, zero and detour guesses (no dual information)
+        if cfg.solver == "ipopt" and warm:  # plain IPOPT, not JIT-compiled: used once an episode
             self._cold = ca.nlpsol(
                 "mpc_cold", "ipopt", self.ocp.nlp, solver_options(cfg, self.ocp, False, False)
             )
@@ -174,6 +182,7 @@ class MPCSolver:
         self.n_solves = 0
         self.n_failures = 0
         self.n_fallbacks = 0
+        self.guess_counts: dict[str, int] = {"warm": 0, "cold": 0, "zero": 0, "detour": 0}  # kept solution's
         self._margin = 0.5 * self.config.detour_trigger  # lateral gap that counts as going round
         self.reset()
 
@@ -251,10 +260,14 @@ class MPCSolver:
     def _initial_guesses(
         self, state: np.ndarray, goal: np.ndarray, points: np.ndarray
     ) -> tuple[list[tuple[np.ndarray, np.ndarray, str]], Blocker | None]:
-        """Warm (shifted plan) or cold (straight line) guess; in the stall trap the detour guess(es)."""
+        """Warm (shifted plan), cold (straight line) or zero (x0, u = 0) guess; in the stall trap, detours."""
         cfg = self.config
         speed = 0.8 * max(abs(cfg.v_bounds[0]), abs(cfg.v_bounds[1]))
-        if self._plan is not None and cfg.warm_start:
+        if cfg.initial_guess == "authors_zero":
+            xs = np.tile(np.asarray(state, dtype=float), (cfg.horizon_steps + 1, 1))
+            us = np.zeros((cfg.horizon_steps, 2))
+            kind = "zero"
+        elif self._plan is not None and cfg.warm_start:
             xs, us = shifted_guess(
                 self._plan.states, self._plan.controls, self._plan_age * cfg.control_period_s, cfg.dt
             )
@@ -368,6 +381,7 @@ class MPCSolver:
         solve_time = time.perf_counter() - t0
         assert best is not None
         w, cost, success, status, _, duals, guess = best
+        self.guess_counts[guess] += 1
         states, controls = self.ocp.split(w, state)
         if success:
             self._plan, self._plan_age = _Plan(states, controls, duals["lam_x"], duals["lam_g"]), 0

@@ -1,4 +1,5 @@
-"""Unicycle kinematics of Eq. (3.1)/(4.1): the MPC prediction model (RK4) and the exact simulator step."""
+"""Unicycle kinematics of Eq. (3.1)/(4.1): the MPC prediction models (RK4; the explicit Euler map of
+Eq. 5.1) and the exact simulator step."""
 
 from __future__ import annotations
 
@@ -28,11 +29,31 @@ def rk4_step(x: ca.SX, u: ca.SX, dt: float, substeps: int = 1) -> ca.SX:
     return x
 
 
-def rk4_function(dt: float, substeps: int = 1) -> ca.Function:
-    """The discrete map F(x, u) as a CasADi Function, for checking shooting gaps numerically."""
+def euler_step(x: ca.SX, u: ca.SX, dt: float) -> ca.SX:
+    """Explicit Euler over `dt`: x + dt f(x, u), the discrete-time model of Eq. (5.1)."""
+    return x + dt * unicycle_rhs(x, u)
+
+
+def discrete_step(x: ca.SX, u: ca.SX, dt: float, integrator: str = "rk4", substeps: int = 1) -> ca.SX:
+    """The shooting map F(x, u) over one interval: 'rk4' (with `substeps`) or 'euler' (one step, Eq. 5.1)."""
+    if integrator == "rk4":
+        return rk4_step(x, u, dt, substeps)
+    if integrator == "euler":
+        return euler_step(x, u, dt)
+    raise ValueError(f"unknown integrator {integrator!r} (valid: rk4, euler)")
+
+
+def discrete_function(dt: float, integrator: str = "rk4", substeps: int = 1) -> ca.Function:
+    """The discrete map F(x, u) of `integrator` as a CasADi Function, for checking shooting gaps."""
     x = ca.SX.sym("x", NX)
     u = ca.SX.sym("u", NU)
-    return ca.Function("F_rk4", [x, u], [rk4_step(x, u, dt, substeps)], ["x", "u"], ["x_next"])
+    step = discrete_step(x, u, dt, integrator, substeps)
+    return ca.Function(f"F_{integrator}", [x, u], [step], ["x", "u"], ["x_next"])
+
+
+def rk4_function(dt: float, substeps: int = 1) -> ca.Function:
+    """The RK4 map F(x, u) as a CasADi Function, for checking shooting gaps numerically."""
+    return discrete_function(dt, "rk4", substeps)
 
 
 def exact_step(state: np.ndarray, action: np.ndarray, dt: float) -> np.ndarray:
