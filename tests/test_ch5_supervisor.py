@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+pytest.importorskip("pybullet", reason='chapter 5 needs pybullet: pip install "predictive-safety-rl[ch5]"')
+
 from chapters.ch5_shield.config import ShieldSettings, SupervisorSettings
 from chapters.ch5_shield.shielded import ShieldedNav, accumulated_ratio
 from chapters.ch5_shield.shields import DynamicShield

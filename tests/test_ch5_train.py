@@ -11,6 +11,8 @@ import pandas as pd
 import pytest
 import yaml
 
+pytest.importorskip("pybullet", reason='chapter 5 needs pybullet: pip install "predictive-safety-rl[ch5]"')
+
 from chapters.ch5_shield import train
 from chapters.ch5_shield.config import DEFAULT_CONFIG
 from chapters.ch5_shield.methods import ALGOS

@@ -3,6 +3,8 @@ and every env reports its per-step cost in ``info["cost"]`` (Nav2D: the collisio
 
 from __future__ import annotations
 
+import importlib.util
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -21,7 +23,13 @@ ENV_IDS = (
     "SpeedLimit1D-v0",
     "Nav2DStatic-v0",
     "Formation-v0",
-    "BulletNavA-v0",
+    pytest.param(
+        "BulletNavA-v0",
+        marks=pytest.mark.skipif(
+            importlib.util.find_spec("pybullet") is None,
+            reason='needs pip install "predictive-safety-rl[ch5]"',
+        ),
+    ),
 )
 
 

@@ -9,9 +9,12 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-import pybullet
 import pytest
 from gymnasium.utils.env_checker import check_env
+
+pytest.importorskip("pybullet", reason='chapter 5 needs pybullet: pip install "predictive-safety-rl[ch5]"')
+
+import pybullet
 
 from envs_src.bullet_nav import (
     BULLET_NAV_IDS,

@@ -11,6 +11,8 @@ import yaml
 from conftest import build_smoke
 from conftest import snakemake as _snakemake
 
+pytest.importorskip("pybullet", reason='chapter 5 needs pybullet: pip install "predictive-safety-rl[ch5]"')
+
 REPO = Path(__file__).resolve().parents[1]
 CFG = yaml.safe_load((REPO / "workflow" / "config.yaml").read_text())["chapters"]["ch5"]
 

@@ -12,7 +12,15 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-import pybullet
+
+try:
+    import pybullet
+except ModuleNotFoundError as exc:  # the optional `ch5` extra: no wheels for Python 3.12+ (built from source)
+    raise ImportError(
+        "chapter 5 (the BulletNav envs, chapters.ch5_shield) needs pybullet:"
+        ' pip install "predictive-safety-rl[ch5]"',
+        name="pybullet",
+    ) from exc
 
 __all__ = ["Lidar", "SectorObstacles", "min_pool"]
 
