@@ -74,3 +74,13 @@ def test_a_run_longer_than_the_job_limit_trains_in_segments(tmp_path: Path) -> N
     assert starts == sorted(starts) and starts[0] == 0
     steps = [int(r.split(",")[0]) for r in (tmp_path / target).read_text().splitlines()[1:]]
     assert steps == list(range(50, 601, 50))
+
+
+def test_runtime_requests_cover_the_slowest_measured_runs() -> None:
+    """SLURM kills a job at its runtime: the quick request must exceed what each method took here
+    (ch6 README / main README: SEDITOR up to 23 min, SAC-Reg / TD3-Reg up to 15 min for 10k steps)."""
+    cfg = load_workflow_config(REPO / "workflow" / "config.yaml")
+    ch6 = cfg.chapters["ch6"]
+    steps = ch6.budgets["quick"].total_timesteps
+    for method, measured_min in {"seditor": 23, "sac_reg": 15, "td3_reg": 15, "ppo_pid": 3}.items():
+        assert 2 * steps / ch6.steps_per_s(method) / 60 > measured_min, method
