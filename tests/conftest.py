@@ -39,6 +39,20 @@ def tiny_budget() -> Budget:
 REPO = Path(__file__).resolve().parents[1]
 
 
+class InterruptAt(gym.Wrapper):
+    """Raises KeyboardInterrupt (as Ctrl-C or SIGTERM would) on the n-th step."""
+
+    def __init__(self, env: gym.Env, n: int) -> None:
+        super().__init__(env)
+        self.n, self.count = n, 0
+
+    def step(self, action):
+        self.count += 1
+        if self.count == self.n:
+            raise KeyboardInterrupt
+        return super().step(action)
+
+
 def snakemake(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     """Run the package's Snakefile in `cwd` (the working directory of the artefacts)."""
     env = {**os.environ, "PYTHONPATH": str(REPO)}

@@ -15,6 +15,7 @@ import gymnasium as gym
 import pandas as pd
 import pytest
 import yaml
+from conftest import InterruptAt
 
 from chapters.ch6_regulator import SACReg
 from chapters.ch6_regulator.baselines import PPOPID
@@ -29,20 +30,6 @@ from chapters.common.run_session import (
 from chapters.common.training import train_run
 
 REPO = Path(__file__).resolve().parents[1]
-
-
-class InterruptAt(gym.Wrapper):
-    """Raises KeyboardInterrupt (as Ctrl-C or SIGTERM would) on the n-th step."""
-
-    def __init__(self, env: gym.Env, n: int) -> None:
-        super().__init__(env)
-        self.n, self.count = n, 0
-
-    def step(self, action):
-        self.count += 1
-        if self.count == self.n:
-            raise KeyboardInterrupt
-        return super().step(action)
 
 
 def _sac_run(root, budget, env, **kw):

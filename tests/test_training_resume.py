@@ -8,24 +8,11 @@ import tempfile
 import gymnasium as gym
 import pandas as pd
 import pytest
+from conftest import InterruptAt
 
 from chapters.ch6_regulator import SACReg
 from chapters.common.run_dir import RunDir
 from chapters.common.training import train_run
-
-
-class InterruptAt(gym.Wrapper):
-    """Raises KeyboardInterrupt (as Ctrl-C or SIGTERM would) on the n-th step."""
-
-    def __init__(self, env: gym.Env, n: int) -> None:
-        super().__init__(env)
-        self.n, self.count = n, 0
-
-    def step(self, action):
-        self.count += 1
-        if self.count == self.n:
-            raise KeyboardInterrupt
-        return super().step(action)
 
 
 def _run(root, budget, env, config=None):

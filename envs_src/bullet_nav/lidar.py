@@ -13,14 +13,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-try:
-    import pybullet
-except ModuleNotFoundError as exc:  # the optional `ch5` extra: no wheels for Python 3.12+ (built from source)
-    raise ImportError(
-        "chapter 5 (the BulletNav envs, chapters.ch5_shield) needs pybullet:"
-        ' pip install "predictive-safety-rl[ch5]"',
-        name="pybullet",
-    ) from exc
+from envs_src.bullet_nav.pybullet_import import require_pybullet
+
+pybullet = require_pybullet()
 
 __all__ = ["Lidar", "SectorObstacles", "min_pool"]
 
