@@ -17,6 +17,13 @@ from chapters.common.budget import Budget
 torch.set_num_threads(1)
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _sb3_logdir(tmp_path_factory: pytest.TempPathFactory) -> None:
+    """SB3's `learn()` makes an empty /tmp/SB3-<time> folder per call unless SB3_LOGDIR is set; tests
+    (and the trainers they start as subprocesses) put theirs in the session's temporary directory."""
+    os.environ.setdefault("SB3_LOGDIR", str(tmp_path_factory.mktemp("sb3_logs")))
+
+
 @pytest.fixture
 def toy_env() -> gym.Env:
     return gym.make("SpeedLimit1D-v0")
