@@ -1,8 +1,13 @@
-"""What the PPO-family baselines share (PPO-PID, RESPO): costs in the rollout buffer, a cost value head
-V_c, cost GAE, training-episode cost tracking, and one PPO update loop with two hooks.
+"""What the PPO-family baselines share (PPO-PID, RESPO, SIMMER): costs in the rollout buffer, a cost
+value head V_c, cost GAE, training-episode cost tracking, and one PPO update loop with hooks.
 
 Subclasses implement `_before_update()` (the multiplier step, once per rollout) and
-`_policy_loss(batch, ratio, adv, clip_range)`; `_extra_loss(batch)` adds heads of their own.
+`_policy_loss(batch, ratio, adv, clip_range)`; `_extra_critic_losses(batch)` adds heads of their own.
+
+The reference implementations' training details are explicit options (defaults: SB3's PPO; the
+chapter's config sets OmniSafe's / the authors' values, baselines.md):
+obs_normalize, lr_decay / critic_lr / critic_lr_decay, log_std_init, init, adv_norm, cost_adv_norm,
+critic_norm_coef, separate_optimizers, critic_iters and kl_stop.
 """
 
 from __future__ import annotations
@@ -17,11 +22,25 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
+from stable_baselines3.common.utils import ConstantSchedule, LinearSchedule
 from torch import nn
 
+from chapters.ch6_regulator.baselines.obs_norm import OMNISAFE_OBS_NORM, RunningNormExtractor
 from chapters.common.episode_costs import EpisodeCostTracker
 from chapters.common.gae import gae
 from chapters.common.loss_stats import LossStats
+
+INITS = ("orthogonal", "kaiming_uniform")
+LR_DECAYS = ("constant", "linear")
+ADV_NORMS = ("minibatch", "rollout", "none")
+COST_ADV_NORMS = ("center", "standardize", "none")
+KL_STOPS = ("sb3", "spinup", "omnisafe")
+
+
+def check_option(key: str, value: Any, valid: tuple[str, ...]) -> None:
+    """A value that cannot take effect is an error naming the key and the valid values."""
+    if value not in valid:
+        raise ValueError(f"{key}={value!r} is not valid; choose one of: {', '.join(valid)}")
 
 
 class CostRolloutSamples(NamedTuple):
@@ -67,24 +86,94 @@ def _mlp(inp: int, arch: list[int], act: type[nn.Module]) -> nn.Sequential:
     return nn.Sequential(*layers, nn.Linear(inp, 1))
 
 
-class CostActorCriticPolicy(ActorCriticPolicy):
-    """Actor-critic with a separate cost value MLP V_c(s) and, with `reachability=True`, a sigmoid
-    reachability head V_p(s) (RESPO); both use the value net's hidden sizes and activation."""
+def kaiming_uniform_init(layer: nn.Linear) -> None:
+    """OmniSafe's `kaiming_uniform` (omnisafe/utils/model.py): W ~ kaiming_uniform_(a=sqrt(5)), i.e.
+    U(-1/sqrt(fan_in), 1/sqrt(fan_in)); the bias keeps torch's default U(-1/sqrt(fan_in), 1/sqrt(fan_in))."""
+    nn.init.kaiming_uniform_(layer.weight, a=float(np.sqrt(5.0)))
+    if layer.bias is not None:
+        bound = 1.0 / float(np.sqrt(layer.weight.shape[1]))
+        nn.init.uniform_(layer.bias, -bound, bound)
 
-    def __init__(self, *args: Any, reachability: bool = False, **kwargs: Any) -> None:
-        self.reachability = reachability
+
+class CostActorCriticPolicy(ActorCriticPolicy):
+    """Actor-critic with a separate cost value MLP V_c(s) (unless `cost_critic=False`) and, with
+    `reachability=True`, a sigmoid reachability head V_p(s) (RESPO); both use the value net's hidden
+    sizes and activation.
+
+    init: 'orthogonal' (SB3) or 'kaiming_uniform' (OmniSafe, every Linear layer);
+    separate_optimizers: one optimiser per head ('actor' = `optimizer`, 'vf', 'cost_vf', 'reach')
+    instead of SB3's single optimiser over every parameter.
+    """
+
+    def __init__(
+        self,
+        *args: Any,
+        reachability: bool = False,
+        cost_critic: bool = True,
+        init: str = "orthogonal",
+        separate_optimizers: bool = False,
+        **kwargs: Any,
+    ) -> None:
+        check_option("init", init, INITS)
+        self.reachability, self.cost_critic = reachability, cost_critic
+        self.init, self.separate_optimizers = init, separate_optimizers
+        if init == "kaiming_uniform":
+            kwargs["ortho_init"] = False
         super().__init__(*args, **kwargs)
 
     def _build(self, lr_schedule: Schedule) -> None:
         arch = self.net_arch["vf"] if isinstance(self.net_arch, dict) else (self.net_arch or [64, 64])
-        self.cost_value_net = _mlp(self.features_dim, arch, self.activation_fn)
+        self.cost_value_net = _mlp(self.features_dim, arch, self.activation_fn) if self.cost_critic else None
         self.reach_net = _mlp(self.features_dim, arch, self.activation_fn) if self.reachability else None
-        super()._build(lr_schedule)  # the optimiser is built here, over every parameter incl. the heads
+        super()._build(lr_schedule)  # one optimiser over every parameter incl. the heads
+        if self.init == "kaiming_uniform":
+            for module in self.modules():
+                if isinstance(module, nn.Linear):
+                    kaiming_uniform_init(module)
+        if self.separate_optimizers:
+            if any(True for _ in self.features_extractor.parameters()):
+                raise ValueError("separate_optimizers=True needs a parameter-free features extractor")
+            groups = self.head_parameters()
+            make = lambda params: self.optimizer_class(params, lr=lr_schedule(1), **self.optimizer_kwargs)  # noqa: E731
+            self.optimizer = make(groups["actor"])
+            self.vf_optimizer = make(groups["vf"])
+            self.cost_vf_optimizer = make(groups["cost_vf"]) if "cost_vf" in groups else None
+            self.reach_optimizer = make(groups["reach"]) if "reach" in groups else None
+
+    def head_parameters(self) -> dict[str, list[nn.Parameter]]:
+        """The parameters of each head: actor (pi MLP, action net, log std), vf, cost_vf, reach."""
+        actor = [*self.mlp_extractor.policy_net.parameters(), *self.action_net.parameters()]
+        if isinstance(getattr(self, "log_std", None), nn.Parameter):
+            actor.append(self.log_std)
+        out = {
+            "actor": actor,
+            "vf": [*self.mlp_extractor.value_net.parameters(), *self.value_net.parameters()],
+        }
+        if self.cost_value_net is not None:
+            out["cost_vf"] = list(self.cost_value_net.parameters())
+        if self.reach_net is not None:
+            out["reach"] = list(self.reach_net.parameters())
+        return out
+
+    def head_optimizers(self) -> dict[str, th.optim.Optimizer]:
+        """Head name -> its optimiser (separate_optimizers) or {'all': the single optimiser}."""
+        if not self.separate_optimizers:
+            return {"all": self.optimizer}
+        named = {"actor": self.optimizer, "vf": self.vf_optimizer}
+        named |= {"cost_vf": self.cost_vf_optimizer, "reach": self.reach_optimizer}
+        return {k: v for k, v in named.items() if v is not None}
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
-        return {**super()._get_constructor_parameters(), "reachability": self.reachability}
+        return {
+            **super()._get_constructor_parameters(),
+            "reachability": self.reachability,
+            "cost_critic": self.cost_critic,
+            "init": self.init,
+            "separate_optimizers": self.separate_optimizers,
+        }
 
     def predict_cost_values(self, obs: th.Tensor) -> th.Tensor:
+        assert self.cost_value_net is not None, "policy built with cost_critic=False"
         return self.cost_value_net(self.extract_features(obs, self.vf_features_extractor)).flatten()
 
     def predict_reachability(self, obs: th.Tensor) -> th.Tensor:
@@ -93,11 +182,39 @@ class CostActorCriticPolicy(ActorCriticPolicy):
         return th.sigmoid(self.reach_net(self.extract_features(obs, self.vf_features_extractor))).flatten()
 
 
+def _schedule(base: float, decay: str) -> Schedule:
+    """lr(p) = base * p ('linear', to 0 at the run's last step, as torch's LinearLR(1 -> 0)) or base."""
+    return LinearSchedule(base, 0.0, 1.0) if decay == "linear" else ConstantSchedule(base)
+
+
 class CostPPO(PPO):
-    """Base of the cost-aware PPO baselines; `cost_gamma`/`cost_gae_lambda` default to PPO's own."""
+    """Base of the cost-aware PPO baselines; `cost_gamma`/`cost_gae_lambda` default to PPO's own.
+
+    Reference options (SB3 PPO's behaviour by default):
+    - obs_normalize: running mean/std of the observations in the policy (`RunningNormExtractor`, OmniSafe's
+      clip 5 and std floor 1e-2), updated after each update with the rollout just used, never by `predict`;
+    - lr_decay: 'constant' | 'linear' (the actor's, or the single optimiser's, lr; linear reaches 0 at
+      the run's total steps); critic_lr, critic_lr_decay: the critics' own (separate_optimizers only);
+    - log_std_init: the Gaussian's initial log std (OmniSafe 0: std 1; RESPO -0.5);
+    - init: 'orthogonal' (SB3) | 'kaiming_uniform' (OmniSafe; torch's Linear default);
+    - adv_norm: reward advantage standardised per 'minibatch' (SB3), per 'rollout' (OmniSafe, RESPO) or
+      'none' (default: SB3's `normalize_advantage`); cost_adv_norm: 'center' (OmniSafe, RESPO),
+      'standardize' or 'none';
+    - critic_norm_coef: c in L_V = MSE + c * sum ||theta_V||^2 for each critic (OmniSafe 0.001);
+    - separate_optimizers: actor and each critic step their own optimiser with their own gradient clip;
+    - critic_iters: None (critics step with the policy, stop with its KL early stop) or the number of
+      separate passes over the rollout the critics make after the policy's (RESPO 80);
+    - kl_stop: 'sb3' (minibatch mean((r - 1) - log r) > 1.5 target_kl), 'spinup' (minibatch
+      mean(log pi_old - log pi) > 1.2 target_kl; RESPO), 'omnisafe' (after each pass, the rollout's
+      KL(pi_old || pi) > target_kl);
+    - adam_eps: every optimiser's Adam eps (None: SB3's 1e-5; OmniSafe and RESPO: torch's 1e-8).
+    """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": CostActorCriticPolicy}
     LOSS_KEYS: tuple[str, ...] = ("policy_loss", "value_loss", "cost_value_loss")
+    USE_COST: ClassVar[bool] = True  # False: no cost head, no cost targets (SIMMER is plain PPO)
+    #: critic head -> the LOSS_KEYS entry its loss is logged under
+    CRITIC_LOSS_KEYS: ClassVar[dict[str, str]] = {"vf": "value_loss", "cost_vf": "cost_value_loss"}
 
     def __init__(
         self,
@@ -106,13 +223,79 @@ class CostPPO(PPO):
         cost_gamma: float | None = None,
         cost_gae_lambda: float | None = None,
         cost_window: int = 100,
+        obs_normalize: bool = False,
+        lr_decay: str = "constant",
+        critic_lr: float | None = None,
+        critic_lr_decay: str | None = None,
+        log_std_init: float = 0.0,
+        init: str = "orthogonal",
+        adv_norm: str | None = None,
+        cost_adv_norm: str = "center",
+        critic_norm_coef: float = 0.0,
+        separate_optimizers: bool = False,
+        critic_iters: int | None = None,
+        kl_stop: str = "sb3",
+        adam_eps: float | None = None,
         **kwargs: Any,
     ) -> None:
         self._cost_gamma, self._cost_gae_lambda = cost_gamma, cost_gae_lambda
         self.episode_costs = EpisodeCostTracker(cost_window)
         self._stats = LossStats()
+        self._check_options(locals(), kwargs)
+        lr = kwargs.get("learning_rate", 3e-4)
+        self.obs_normalize, self.lr_decay, self.adv_norm = obs_normalize, lr_decay, adv_norm
+        self.cost_adv_norm, self.critic_norm_coef, self.kl_stop = cost_adv_norm, critic_norm_coef, kl_stop
+        self.critic_iters = critic_iters
+        self.critic_lr_schedule = _schedule(
+            lr if critic_lr is None else critic_lr, critic_lr_decay or "constant"
+        )
+        if lr_decay == "linear":
+            kwargs["learning_rate"] = _schedule(float(lr), "linear")
+        if adv_norm is not None:
+            kwargs["normalize_advantage"] = adv_norm == "minibatch"
+        self.adv_norm = adv_norm or ("minibatch" if kwargs.get("normalize_advantage", True) else "none")
+        extra: dict[str, Any] = {"log_std_init": log_std_init, "init": init}
+        extra |= {"separate_optimizers": separate_optimizers, "cost_critic": self.USE_COST}
+        if adam_eps is not None:  # SB3 gives Adam eps 1e-5; torch's default (the references') is 1e-8
+            extra |= {"optimizer_kwargs": {"eps": adam_eps}}
+        if obs_normalize:
+            extra |= {"features_extractor_class": RunningNormExtractor}
+            extra |= {"features_extractor_kwargs": dict(OMNISAFE_OBS_NORM)}
+        user = kwargs.get("policy_kwargs") or {}
+        clash = sorted(set(user) & set(extra))
+        if clash:
+            raise ValueError(f"policy_kwargs {clash} are set by CostPPO's own options; use those instead")
+        kwargs["policy_kwargs"] = {**user, **extra}
         kwargs.setdefault("rollout_buffer_class", CostRolloutBuffer)
         super().__init__(policy, env, **kwargs)
+
+    @staticmethod
+    def _check_options(opts: dict[str, Any], kwargs: dict[str, Any]) -> None:
+        """Reject values and combinations that cannot take effect, naming the key."""
+        check_option("lr_decay", opts["lr_decay"], LR_DECAYS)
+        check_option("init", opts["init"], INITS)
+        check_option("cost_adv_norm", opts["cost_adv_norm"], COST_ADV_NORMS)
+        check_option("kl_stop", opts["kl_stop"], KL_STOPS)
+        if opts["adv_norm"] is not None:
+            check_option("adv_norm", opts["adv_norm"], ADV_NORMS)
+            if "normalize_advantage" in kwargs:
+                raise ValueError(
+                    "set adv_norm or normalize_advantage, not both (adv_norm: minibatch, rollout, none)"
+                )
+        if opts["critic_lr_decay"] is not None:
+            check_option("critic_lr_decay", opts["critic_lr_decay"], LR_DECAYS)
+        if opts["lr_decay"] == "linear" and callable(kwargs.get("learning_rate")):
+            raise ValueError("lr_decay='linear' needs a float learning_rate (or lr_decay='constant')")
+        if not opts["separate_optimizers"]:
+            for key in ("critic_lr", "critic_lr_decay", "critic_iters"):
+                if opts[key] is not None:
+                    raise ValueError(f"{key} needs separate_optimizers=True (valid with False: None)")
+        elif "vf_coef" in kwargs:
+            raise ValueError("vf_coef has no effect with separate_optimizers=True; drop it")
+        if opts["critic_iters"] is not None and opts["critic_iters"] < 1:
+            raise ValueError(f"critic_iters={opts['critic_iters']} must be >= 1 or None")
+        if opts["critic_norm_coef"] < 0:
+            raise ValueError(f"critic_norm_coef={opts['critic_norm_coef']} must be >= 0")
 
     @property
     def cost_gamma(self) -> float:
@@ -125,6 +308,8 @@ class CostPPO(PPO):
         if dones is None or not isinstance(buf, CostRolloutBuffer):
             return
         buf.costs[buf.pos] = self.episode_costs.update(infos, dones)
+        if not self.USE_COST:
+            return
         for i in np.flatnonzero(dones):
             term = infos[i].get("terminal_observation")
             if term is not None and infos[i].get("TimeLimit.truncated", False):
@@ -134,7 +319,7 @@ class CostPPO(PPO):
                 buf.cost_bootstrap[buf.pos, i] = self.cost_gamma * float(v_c[0])
 
     def _compute_cost_targets(self) -> np.ndarray:
-        """V_c on the rollout, GAE on cost + bootstrap; A_c centred, not scaled (as OmniSafe).
+        """V_c on the rollout, GAE on cost + bootstrap; A_c per `cost_adv_norm` (OmniSafe: centred).
         Returns V_c at the observation after the rollout (per env), for subclasses' bootstraps."""
         buf = self.rollout_buffer
         with th.no_grad():
@@ -146,7 +331,11 @@ class CostPPO(PPO):
         adv, ret = gae(
             signal, buf.cost_values, buf.episode_starts, last, self._last_episode_starts, self.cost_gamma, lam
         )
-        buf.cost_advantages, buf.cost_returns = adv - adv.mean(), ret
+        if self.cost_adv_norm != "none":
+            adv = adv - adv.mean()
+        if self.cost_adv_norm == "standardize":
+            adv = adv / (adv.std() + 1e-8)
+        buf.cost_advantages, buf.cost_returns = adv, ret
         return last
 
     # -- hooks ----------------------------------------------------------------------------------
@@ -159,52 +348,140 @@ class CostPPO(PPO):
         """PPO's clipped surrogate on `adv` (the standardised reward advantage); subclasses reshape it."""
         return -th.min(adv * ratio, adv * th.clamp(ratio, 1 - clip_range, 1 + clip_range)).mean()
 
-    def _extra_loss(self, batch: CostRolloutSamples) -> th.Tensor:
-        return th.zeros((), device=self.device)
+    def _extra_critic_losses(self, batch: CostRolloutSamples) -> dict[str, th.Tensor]:
+        """Losses of subclass heads, keyed by head name (see `head_parameters`)."""
+        return {}
+
+    # -- learning rates -------------------------------------------------------------------------
+    def _progress_span(self) -> tuple[float, float]:
+        """Progress remaining at the start and at the end of the rollout just collected."""
+        end = float(np.clip(self._current_progress_remaining, 0.0, 1.0))
+        steps = self.n_steps * self.n_envs / max(self._total_timesteps, 1)
+        return min(end + steps, 1.0), end
+
+    def _set_learning_rates(self, progress: float) -> None:
+        """The actor's (single optimiser's) lr from `lr_schedule`, the critics' from `critic_lr_schedule`."""
+        lrs = {"all": self.lr_schedule(progress), "actor": self.lr_schedule(progress)}
+        for name, opt in self.policy.head_optimizers().items():
+            lr = lrs.get(name, self.critic_lr_schedule(progress))
+            for group in opt.param_groups:
+                group["lr"] = lr
+        self.logger.record("train/learning_rate", lrs["all"])
 
     # -- the update -----------------------------------------------------------------------------
+    def _critic_losses(self, batch: CostRolloutSamples, values: th.Tensor | None) -> dict[str, th.Tensor]:
+        """MSE of each critic (+ critic_norm_coef * sum of its squared parameters, OmniSafe)."""
+        if values is None:
+            values = self.policy.predict_values(batch.observations)
+        losses = {"vf": F.mse_loss(batch.returns, values.flatten())}
+        if self.USE_COST:
+            losses["cost_vf"] = F.mse_loss(
+                batch.cost_returns, self.policy.predict_cost_values(batch.observations)
+            )
+        losses |= self._extra_critic_losses(batch)
+        for key, val in losses.items():
+            self._stats.add(self.CRITIC_LOSS_KEYS.get(key, f"{key}_loss"), val.item())
+        if self.critic_norm_coef > 0:
+            params = self.policy.head_parameters()
+            for key in ("vf", "cost_vf"):
+                if key in losses:
+                    losses[key] = losses[key] + self.critic_norm_coef * sum(
+                        p.pow(2).sum() for p in params[key]
+                    )
+        return losses
+
+    def _step(self, actor_loss: th.Tensor | None, critic_losses: dict[str, th.Tensor]) -> None:
+        """One gradient step: the single optimiser on actor + vf_coef * critics, or each head's own
+        optimiser on its own loss (the losses share no parameters, so one backward serves all)."""
+        opts = self.policy.head_optimizers()
+        if "all" in opts:
+            loss = (actor_loss if actor_loss is not None else 0.0) + self.vf_coef * sum(
+                critic_losses.values()
+            )
+            opts["all"].zero_grad()
+            loss.backward()  # type: ignore[union-attr]
+            th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            opts["all"].step()
+            return
+        losses = {**critic_losses, **({"actor": actor_loss} if actor_loss is not None else {})}
+        params = self.policy.head_parameters()
+        for name in losses:
+            opts[name].zero_grad()
+        th.stack([loss for loss in losses.values()]).sum().backward()
+        for name in losses:
+            th.nn.utils.clip_grad_norm_(params[name], self.max_grad_norm)
+            opts[name].step()
+
+    def _minibatch_kl_exceeded(self, log_prob: th.Tensor, old_log_prob: th.Tensor) -> bool:
+        if self.target_kl is None or self.kl_stop == "omnisafe":
+            return False
+        with th.no_grad():
+            log_ratio = log_prob - old_log_prob
+            if self.kl_stop == "sb3":
+                return float(th.mean((th.exp(log_ratio) - 1) - log_ratio)) > 1.5 * self.target_kl
+            return float(th.mean(-log_ratio)) > 1.2 * self.target_kl
+
+    def _rollout_distribution(self) -> th.distributions.Distribution:
+        buf = self.rollout_buffer
+        obs = th.as_tensor(buf.observations.reshape(-1, *buf.obs_shape), device=self.device)
+        with th.no_grad():
+            return self.policy.get_distribution(obs).distribution
+
+    def _rollout_kl_exceeded(self, old: th.distributions.Distribution | None) -> bool:
+        if old is None:
+            return False
+        kl = th.distributions.kl_divergence(old, self._rollout_distribution())
+        kl = kl.sum(-1) if kl.ndim > 1 else kl
+        return float(kl.mean()) > float(self.target_kl)  # type: ignore[arg-type]
+
+    def _standardize_rollout_advantages(self) -> None:
+        adv = self.rollout_buffer.advantages
+        self.rollout_buffer.advantages = (adv - adv.mean()) / (adv.std() + 1e-8)
+
     def train(self) -> None:
-        self._compute_cost_targets()
+        start, end = self._progress_span()
+        self._set_learning_rates(start)  # OmniSafe / RESPO: epoch e uses lr0 (1 - e / E)
+        if self.USE_COST:
+            self._compute_cost_targets()
         self._before_update()
         self.policy.set_training_mode(True)
-        self._update_learning_rate(self.policy.optimizer)
+        if self.adv_norm == "rollout":
+            self._standardize_rollout_advantages()
         clip_range = self.clip_range(self._current_progress_remaining)  # type: ignore[operator]
-        stop = False
+        old = self._rollout_distribution() if self.kl_stop == "omnisafe" and self.target_kl else None
+        with_policy = self.critic_iters is None
         for _ in range(self.n_epochs):
+            stop = False
             for batch in self.rollout_buffer.get(self.batch_size):
                 values, log_prob, entropy = self.policy.evaluate_actions(batch.observations, batch.actions)
-                with th.no_grad():
-                    log_ratio = log_prob - batch.old_log_prob
-                    approx_kl = float(th.mean((th.exp(log_ratio) - 1) - log_ratio))
-                if self.target_kl is not None and approx_kl > 1.5 * self.target_kl:
-                    stop = True  # early stop on the KL to the rollout policy, as SB3's PPO
+                if self._minibatch_kl_exceeded(log_prob, batch.old_log_prob):
+                    stop = True  # early stop on the KL to the rollout policy
                     break
                 adv = batch.advantages
-                if self.normalize_advantage and len(adv) > 1:
+                if self.adv_norm == "minibatch" and len(adv) > 1:
                     adv = (adv - adv.mean()) / (adv.std() + 1e-8)
                 policy_loss = self._policy_loss(batch, th.exp(log_prob - batch.old_log_prob), adv, clip_range)
-                value_loss = F.mse_loss(batch.returns, values.flatten())
-                cost_value_loss = F.mse_loss(
-                    batch.cost_returns, self.policy.predict_cost_values(batch.observations)
-                )
                 entropy_loss = -th.mean(entropy) if entropy is not None else th.mean(log_prob)
-                loss = (
-                    policy_loss
-                    + self.ent_coef * entropy_loss
-                    + self.vf_coef * (value_loss + cost_value_loss)
-                    + self._extra_loss(batch)
-                )
-                self.policy.optimizer.zero_grad()
-                loss.backward()
-                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
-                self.policy.optimizer.step()
-                for key, val in zip(
-                    self.LOSS_KEYS[:3], (policy_loss, value_loss, cost_value_loss), strict=True
-                ):
-                    self._stats.add(key, val.item())
+                self._stats.add("policy_loss", policy_loss.item())
+                critic_losses = self._critic_losses(batch, values) if with_policy else {}
+                self._step(policy_loss + self.ent_coef * entropy_loss, critic_losses)
             self._n_updates += 1
-            if stop:
+            if stop or self._rollout_kl_exceeded(old):
                 break
+        for _ in range(self.critic_iters or 0):  # the critics' own passes, whatever the policy did
+            for batch in self.rollout_buffer.get(self.batch_size):
+                self._step(None, self._critic_losses(batch, None))
+        self._set_learning_rates(end)  # after the update, as the references' scheduler.step()
+        if self.obs_normalize:
+            self._update_obs_statistics()
+
+    def _update_obs_statistics(self) -> None:
+        """Merge the rollout's observations into the normaliser, after the update that used them (so
+        the rollout's log-probabilities and the update see the same normalisation)."""
+        buf = self.rollout_buffer
+        extractor = self.policy.features_extractor
+        assert isinstance(extractor, RunningNormExtractor)
+        extractor.update(th.as_tensor(buf.observations.reshape(-1, *buf.obs_shape), device=self.device))
 
     # -- logging and saving -----------------------------------------------------------------------
     def _multiplier_value(self) -> float:
@@ -217,6 +494,11 @@ class CostPPO(PPO):
             "window_episode_cost": self.episode_costs.mean,
         }
         return {**out, **self._stats.means(self.LOSS_KEYS)}
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts, other = super()._get_torch_save_params()
+        names = [f"policy.{n}_optimizer" for n in ("vf", "cost_vf", "reach")]
+        return [*state_dicts, *(n for n in names if getattr(self.policy, n[7:], None) is not None)], other
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_stats"]

@@ -2,7 +2,9 @@
 
 The policy ascends the clipped surrogate of (A_r - lambda * A_c) / (1 + lambda); lambda is the PID
 Lagrangian of the mean cost of the last 100 training episodes, updated once per rollout ("epoch")
-before the policy update. Defaults: OmniSafe's CPPOPID (see baselines.md).
+before the policy update. Defaults: OmniSafe's CPPOPID (see baselines.md); its training details
+(observation normalisation, lr decay, init, critic norm, separate optimisers, KL stop) are `CostPPO`'s
+options, set to OmniSafe's values in configs/ch6.yaml.
 """
 
 from __future__ import annotations

@@ -5,7 +5,9 @@ P_t = max(1[c_t > 0], gamma_p * P_{t+1}); with p_s = 1 - V_p(s) (the estimated c
 and lambda = softplus(theta), the policy minimises
     -[mean(min(rho A, clip(rho) A) p_s) - mean(rho A_c (lambda p_s + 1 - p_s))] / (1 + lambda),
 and theta ascends (EpCost - d) * mean(p_s) with cost limit d = 0. Defaults: the authors' code
-(baselines.md); one SB3 optimiser serves all heads (the authors use separate learning rates).
+(baselines.md). As there, with `separate_optimizers=True` and `critic_iters=80` V, V_c and V_p train with
+their own optimisers (critic_lr for V and V_c, reach_lr for V_p) for 80 passes after the policy's, whatever
+its KL early stop did; lambda_lr_decay='linear' decays theta's lr to 0 as every other lr there.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import numpy as np
 import torch as th
 import torch.nn.functional as F
 
-from chapters.ch6_regulator.baselines.cost_ppo import CostPPO, CostRolloutSamples
+from chapters.ch6_regulator.baselines.cost_ppo import LR_DECAYS, CostPPO, CostRolloutSamples, check_option
 
 
 def reachability_targets(
@@ -43,7 +45,9 @@ def reachability_targets(
 
 class RESPO(CostPPO):
     """RESPO. reach_gamma: discount of the reachability recursion (0.99); lambda_lr, theta_init: the
-    multiplier's Adam step and start (5e-5, 0.25); cost_limit: d (0 in RESPO)."""
+    multiplier's Adam step and start (5e-5, 0.25); lambda_lr_decay: 'constant' | 'linear' (authors);
+    reach_lr: V_p's lr (authors 1e-4; None: critic_lr; separate_optimizers only); cost_limit: d (0 in
+    RESPO); other kwargs are `CostPPO`'s (the reference options) and SB3 PPO's."""
 
     LOSS_KEYS = ("policy_loss", "value_loss", "cost_value_loss", "reach_loss")
 
@@ -55,9 +59,15 @@ class RESPO(CostPPO):
         lambda_lr: float = 5e-5,
         theta_init: float = 0.25,
         cost_limit: float = 0.0,
+        lambda_lr_decay: str = "constant",
+        reach_lr: float | None = None,
         **kwargs: Any,
     ) -> None:
+        check_option("lambda_lr_decay", lambda_lr_decay, LR_DECAYS)
+        if reach_lr is not None and not kwargs.get("separate_optimizers", False):
+            raise ValueError("reach_lr needs separate_optimizers=True (valid with False: None)")
         self.reach_gamma, self.cost_limit = reach_gamma, cost_limit
+        self.lambda_lr, self.lambda_lr_decay, self.reach_lr = lambda_lr, lambda_lr_decay, reach_lr
         self.theta = th.nn.Parameter(th.tensor(float(theta_init)))
         self.theta_optimizer = th.optim.Adam([self.theta], lr=lambda_lr)
         kwargs["policy_kwargs"] = {**(kwargs.get("policy_kwargs") or {}), "reachability": True}
@@ -100,10 +110,21 @@ class RESPO(CostPPO):
         cost_term = ratio * batch.cost_advantages * (lam * p_safe + 1.0 - p_safe)
         return -((surrogate * p_safe).mean() - cost_term.mean()) / (1.0 + lam)
 
-    def _extra_loss(self, batch: CostRolloutSamples) -> th.Tensor:
-        loss = F.mse_loss(self.policy.predict_reachability(batch.observations), batch.reach_targets)
-        self._stats.add("reach_loss", loss.item())
-        return self.vf_coef * loss
+    def _extra_critic_losses(self, batch: CostRolloutSamples) -> dict[str, th.Tensor]:
+        return {
+            "reach": F.mse_loss(self.policy.predict_reachability(batch.observations), batch.reach_targets)
+        }
+
+    def _set_learning_rates(self, progress: float) -> None:
+        """CostPPO's, then V_p's (reach_lr) and theta's, each decayed as configured."""
+        super()._set_learning_rates(progress)
+        reach = self.policy.head_optimizers().get("reach")
+        if reach is not None and self.reach_lr is not None:
+            scale = self.critic_lr_schedule(progress) / max(self.critic_lr_schedule(1.0), 1e-300)
+            for group in reach.param_groups:
+                group["lr"] = self.reach_lr * scale
+        for group in self.theta_optimizer.param_groups:
+            group["lr"] = self.lambda_lr * (progress if self.lambda_lr_decay == "linear" else 1.0)
 
     def _multiplier_value(self) -> float:
         return self.lam

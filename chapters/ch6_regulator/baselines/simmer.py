@@ -1,6 +1,8 @@
 """SIMMER (Sootla et al. 2022): PPO on the Saute-augmented env, with the safety budget moved by a PI
 controller on the training episodes' cost once per rollout. Defaults: OmniSafe PPOSimmerPID's yaml
 (kp 5e-4, ki 1e-5, kd 0, polyak 0.995; budget 25 = upper budget; saute_gamma 0.999; unsafe reward -1).
+The PPO underneath is `CostPPO` without the cost head (OmniSafe's PPO, use_cost False), so the reference
+options (obs_normalize, lr_decay, init, critic_norm_coef, separate_optimizers, ...) apply as for PPO-PID.
 """
 
 from __future__ import annotations
@@ -10,10 +12,9 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3 import PPO
 
+from chapters.ch6_regulator.baselines.cost_ppo import CostPPO
 from chapters.ch6_regulator.baselines.saute import SauteWrapper, normalised_budget
-from chapters.common.episode_costs import EpisodeCostTracker
 
 SAUTE_KEYS = ("safety_budget", "upper_budget", "saute_gamma", "unsafe_reward", "max_ep_len")
 
@@ -60,12 +61,15 @@ class SimmerController:
         return self.budget
 
 
-class PPOSimmer(PPO):
+class PPOSimmer(CostPPO):
     """PPO on a `SauteWrapper`-ed env (build it with `PPOSimmer.wrap_env`), budget moved by Simmer's PI.
 
     Saute settings (`SAUTE_KEYS`) must match the wrapper's; kp, ki, kd, polyak: the controller;
-    other kwargs are SB3 PPO's.
+    other kwargs are `CostPPO`'s (the reference options) and SB3 PPO's.
     """
+
+    USE_COST = False  # plain PPO on the Saute reward: no cost head, no cost advantages
+    LOSS_KEYS = ("policy_loss", "value_loss")
 
     def __init__(
         self,
@@ -86,9 +90,11 @@ class PPOSimmer(PPO):
         self.controller = SimmerController(
             upper_budget, safety_budget, saute_gamma, max_ep_len, kp, ki, kd, polyak
         )
+        unused = sorted({"cost_gamma", "cost_gae_lambda", "cost_adv_norm"} & set(kwargs))
+        if unused:
+            raise ValueError(f"{unused} have no effect in PPOSimmer (plain PPO, no cost head); drop them")
         self.unsafe_reward = unsafe_reward
-        self.episode_costs = EpisodeCostTracker(cost_window)
-        super().__init__(policy, env, **kwargs)
+        super().__init__(policy, env, cost_window=cost_window, **kwargs)
         if self.env is not None and not all(self.env.env_is_wrapped(SauteWrapper)):
             raise ValueError("PPOSimmer needs its env wrapped with PPOSimmer.wrap_env (the Saute state)")
 
@@ -97,16 +103,10 @@ class PPOSimmer(PPO):
         """The Saute wrapper for this method's settings (other keys in `kwargs` are ignored)."""
         return SauteWrapper(env, **{k: v for k, v in kwargs.items() if k in SAUTE_KEYS})
 
-    def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
-        super()._update_info_buffer(infos, dones)
-        if dones is not None:
-            self.episode_costs.update(infos, dones)
-
-    def train(self) -> None:
+    def _before_update(self) -> None:
         """Simmer's budget step (once per rollout, before PPO), then plain PPO on the Saute rewards."""
         if self.episode_costs:
             self.env.env_method("set_budget", self.controller.update(self.episode_costs.mean))
-        super().train()
 
     def log_quantities(self) -> dict[str, float]:
         return {"simmer_budget": self.controller.budget, "window_episode_cost": self.episode_costs.mean}

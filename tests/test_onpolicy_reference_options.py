@@ -1,0 +1,206 @@
+"""PPO-PID, SIMMER and RESPO: each reference option (OmniSafe CPPOPID / PPOSimmerPID, RESPO's code)
+demonstrably takes effect, and a value that cannot take effect is an error naming its key."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from torch import nn
+
+from chapters.ch6_regulator.baselines import PPOPID, RESPO, PPOSimmer
+from chapters.ch6_regulator.baselines.obs_norm import RunningNormExtractor
+from chapters.ch6_regulator.config import load_config, resolve_method
+from chapters.ch6_regulator.methods import ALGOS, build_model, prepare_env
+from chapters.common.budget import Budget
+
+SMALL = {"n_steps": 100, "batch_size": 50, "n_epochs": 2, "seed": 0}
+
+
+def _pid(**kw) -> PPOPID:
+    return PPOPID("MlpPolicy", gym.make("SpeedLimit1D-v0"), **{**SMALL, **kw})
+
+
+def _respo(**kw) -> RESPO:
+    return RESPO("MlpPolicy", gym.make("SpeedLimit1D-v0"), **{**SMALL, **kw})
+
+
+def _lr(opt: th.optim.Optimizer) -> float:
+    return float(opt.param_groups[0]["lr"])
+
+
+def _adam_steps(opt: th.optim.Optimizer) -> int:
+    states = list(opt.state.values())
+    return int(states[0]["step"]) if states else 0
+
+
+def test_log_std_init_sets_the_starting_std() -> None:
+    assert float(_pid(log_std_init=math.log(0.5)).policy.log_std.detach().exp().mean()) == pytest.approx(0.5)
+    assert float(_pid().policy.log_std.detach().exp().mean()) == pytest.approx(1.0)  # OmniSafe: log_std = 0
+
+
+def test_linear_lr_decay_follows_the_epochs_and_ends_at_zero(monkeypatch) -> None:
+    model = _pid(lr_decay="linear", separate_optimizers=True, learning_rate=3e-4, critic_lr=1e-3)
+    seen: list[tuple[float, float]] = []
+    orig = model._before_update
+
+    def record() -> None:  # the lrs in force for this rollout's update (set before the multiplier step)
+        seen.append((_lr(model.policy.optimizer), _lr(model.policy.vf_optimizer)))
+        orig()
+
+    monkeypatch.setattr(model, "_before_update", record)
+    model.learn(400)  # 4 rollouts of 100 steps
+    np.testing.assert_allclose([a for a, _ in seen], [3e-4, 2.25e-4, 1.5e-4, 0.75e-4], rtol=1e-6)
+    assert [c for _, c in seen] == [1e-3] * 4  # critic_lr_decay: constant (OmniSafe's critics)
+    assert _lr(model.policy.optimizer) == pytest.approx(0.0, abs=1e-12)  # after the last update
+
+
+def test_separate_optimizers_partition_the_parameters_and_step_only_their_own() -> None:
+    model = _pid(separate_optimizers=True)
+    policy = model.policy
+    opts = policy.head_optimizers()
+    assert set(opts) == {"actor", "vf", "cost_vf"}
+    owned = [{id(p) for g in o.param_groups for p in g["params"]} for o in opts.values()]
+    assert sum(len(s) for s in owned) == len(set().union(*owned)) == len(list(policy.parameters()))
+    model.learn(100)
+    batch = next(model.rollout_buffer.get(50))
+    before = {n: [p.detach().clone() for p in ps] for n, ps in policy.head_parameters().items()}
+    model._step(None, {"vf": model._critic_losses(batch, None)["vf"]})
+    for name, params in policy.head_parameters().items():
+        moved = any(not th.equal(a, b) for a, b in zip(before[name], params, strict=True))
+        assert moved == (name == "vf"), name
+
+
+def test_critic_norm_adds_the_l2_of_each_critic() -> None:
+    model = _pid(separate_optimizers=True)
+    model.learn(100)
+    batch = next(model.rollout_buffer.get(50))
+    plain = model._critic_losses(batch, None)
+    model.critic_norm_coef = 0.001
+    normed = model._critic_losses(batch, None)
+    for key in ("vf", "cost_vf"):
+        l2 = sum(float(p.pow(2).sum()) for p in model.policy.head_parameters()[key])
+        assert float(normed[key] - plain[key]) == pytest.approx(0.001 * l2, rel=1e-4)
+
+
+def test_kaiming_uniform_init_matches_torch_bounds() -> None:
+    model = _pid(init="kaiming_uniform", policy_kwargs={"net_arch": [64, 64]})
+    gain = nn.init.calculate_gain("leaky_relu", math.sqrt(5))
+    layers = [m for m in model.policy.modules() if isinstance(m, nn.Linear)]
+    assert len(layers) == 3 * 3  # pi, vf, cost_vf: 2 hidden + 1 output each
+    for layer in layers:
+        bound = gain * math.sqrt(3.0 / layer.weight.shape[1])
+        assert float(layer.weight.abs().max()) <= bound + 1e-7
+        assert float(layer.bias.abs().max()) <= 1 / math.sqrt(layer.weight.shape[1]) + 1e-7
+        if layer.weight.numel() >= 4096:  # a uniform weight: std = bound / sqrt(3)
+            assert float(layer.weight.std()) == pytest.approx(bound / math.sqrt(3), rel=0.05)
+    ortho = _pid(policy_kwargs={"net_arch": [64, 64]}).policy.action_net.weight
+    assert float(ortho.abs().max()) < 0.05  # SB3's orthogonal gain 0.01 head is not kaiming's
+
+
+def test_obs_normalisation_is_saved_loaded_and_frozen_in_predict(tmp_path) -> None:
+    model = _pid(obs_normalize=True)
+    ext = model.policy.features_extractor
+    assert isinstance(ext, RunningNormExtractor)
+    model.learn(200)
+    assert float(ext.count) == pytest.approx(200, abs=1e-3) and float(ext.mean.abs().sum()) > 0
+    stats = {k: v.clone() for k, v in ext.state_dict().items()}
+    obs = np.random.default_rng(0).normal(size=(32, 2)).astype(np.float32) * 5
+    model.predict(obs, deterministic=True)
+    model.policy.predict_values(th.as_tensor(obs))
+    assert all(th.equal(stats[k], v) for k, v in ext.state_dict().items())  # predict does not move them
+    assert "features_extractor.mean" in model.policy.state_dict()
+    model.save(tmp_path / "m.zip")
+    loaded = PPOPID.load(tmp_path / "m.zip")
+    for key, val in loaded.policy.features_extractor.state_dict().items():
+        assert th.equal(val, stats[key]), key
+    expected, got = model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0]
+    np.testing.assert_array_equal(expected, got)
+
+
+def test_respo_value_heads_train_their_own_iterations_when_the_policy_stops(monkeypatch, tmp_path) -> None:
+    model = _respo(
+        separate_optimizers=True, critic_iters=3, critic_lr=1e-3, reach_lr=1e-4, lr_decay="linear",
+        critic_lr_decay="linear", lambda_lr_decay="linear",
+    )  # fmt: skip
+    monkeypatch.setattr(model, "_minibatch_kl_exceeded", lambda *a: True)  # the policy stops at once
+    lrs: list[tuple[float, ...]] = []
+    orig = model._before_update
+    opts = model.policy.head_optimizers()
+
+    def record() -> None:
+        lrs.append(tuple(_lr(o) for o in opts.values()))
+        orig()
+
+    monkeypatch.setattr(model, "_before_update", record)
+    model.learn(200)  # 2 rollouts, 2 minibatches each
+    assert set(opts) == {"actor", "vf", "cost_vf", "reach"}
+    assert _adam_steps(opts["actor"]) == 0
+    assert [_adam_steps(opts[k]) for k in ("vf", "cost_vf", "reach")] == [2 * 3 * 2] * 3
+    np.testing.assert_allclose(lrs[0], [3e-4, 1e-3, 1e-3, 1e-4])
+    np.testing.assert_allclose(lrs[1], [1.5e-4, 5e-4, 5e-4, 5e-5])
+    assert _lr(model.theta_optimizer) == pytest.approx(0.0, abs=1e-12)
+    model.save(tmp_path / "m.zip")  # every head's optimiser state travels with the model
+    loaded = RESPO.load(tmp_path / "m.zip").policy.head_optimizers()
+    assert [_adam_steps(loaded[k]) for k in ("vf", "cost_vf", "reach")] == [12] * 3
+
+
+def test_omnisafe_kl_stop_checks_after_each_pass() -> None:
+    model = _pid(kl_stop="omnisafe", target_kl=1e-12, n_epochs=10)
+    model.learn(200)
+    assert model._n_updates == 2  # one pass per rollout, then the rollout KL exceeds the target
+
+
+def test_simmer_runs_plain_ppo_with_the_reference_options() -> None:
+    env = PPOSimmer.wrap_env(gym.make("SpeedLimit1D-v0"), safety_budget=5.0, upper_budget=5.0, max_ep_len=50)
+    model = PPOSimmer(
+        "MlpPolicy", env, safety_budget=5.0, upper_budget=5.0, max_ep_len=50, obs_normalize=True,
+        lr_decay="linear", separate_optimizers=True, init="kaiming_uniform", critic_norm_coef=1e-3, **SMALL,
+    )  # fmt: skip
+    assert set(model.policy.head_optimizers()) == {"actor", "vf"} and model.policy.cost_value_net is None
+    model.learn(200)
+    assert _lr(model.policy.optimizer) == pytest.approx(0.0, abs=1e-12)
+    with pytest.raises(ValueError, match="cost_gamma"):
+        PPOSimmer("MlpPolicy", env, cost_gamma=0.9)
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"init": "xavier"}, "init='xavier'.*orthogonal, kaiming_uniform"),
+        ({"lr_decay": "cosine"}, "lr_decay.*constant, linear"),
+        ({"kl_stop": "never"}, "kl_stop.*sb3, spinup, omnisafe"),
+        ({"adv_norm": "batch"}, "adv_norm.*minibatch, rollout, none"),
+        ({"cost_adv_norm": "scale"}, "cost_adv_norm.*center, standardize, none"),
+        ({"critic_lr": 1e-3}, "critic_lr needs separate_optimizers"),
+        ({"critic_iters": 80}, "critic_iters needs separate_optimizers"),
+        ({"separate_optimizers": True, "vf_coef": 0.5}, "vf_coef"),
+        ({"adv_norm": "rollout", "normalize_advantage": True}, "adv_norm or normalize_advantage"),
+        ({"reach_lr": 1e-4}, "reach_lr needs separate_optimizers"),
+    ],
+)
+def test_settings_that_cannot_take_effect_raise(kw, match) -> None:
+    with pytest.raises(ValueError, match=match):
+        _respo(**kw)
+
+
+@pytest.mark.parametrize("method", ["ppo_pid", "simmer", "respo"])
+def test_config_builds_each_method_with_its_reference_options(method) -> None:
+    cfg = resolve_method(load_config(), method, algos=ALGOS)
+    budget = Budget(
+        total_timesteps=2000, seeds=[0], learning_starts=0, log_every=1000, eval_every=1000,
+        eval_episodes=1, checkpoint_every=1000,
+    )  # fmt: skip
+    model = build_model(cfg, prepare_env(cfg, gym.make("SpeedLimit1D-v0")), 0, budget, device="cpu")
+    assert model.policy.separate_optimizers and model.policy.init == "kaiming_uniform"
+    assert model.lr_decay == "linear" and model.adv_norm == "rollout"
+    assert all(o.defaults["eps"] == 1e-8 for o in model.policy.head_optimizers().values())
+    if method == "respo":
+        assert model.critic_iters == 80 and model.kl_stop == "spinup"
+        assert float(model.policy.log_std.detach().exp().mean()) == pytest.approx(math.exp(-0.5))
+    else:
+        assert isinstance(model.policy.features_extractor, RunningNormExtractor)
+        assert model.critic_norm_coef == 0.001 and model.kl_stop == "omnisafe"
