@@ -4,6 +4,7 @@ E[(Z - beta)^+] is not an expectation of a per-step signal, but it is Markov in 
 (s_t, beta_t) with beta_0 = beta and beta_{t+1} = (beta_t - c_t) / gamma, since
 (Z - beta)^+ = gamma^t (Z_t - beta_t)^+ for the cost-to-go Z_t (the CVaR-MDP augmentation). The policy and
 critics are therefore conditioned on beta_t, appended to the observation as symlog(beta_t) / symlog(z_max).
+The wrapper also reports each episode's first observation (with beta_0), where SRCPO evaluates R(beta).
 """
 
 from __future__ import annotations
@@ -61,9 +62,16 @@ class BetaSampler(nn.Module):
         return (mu + self.std * eps).clamp(0.0, 1.0) * self.z_max
 
 
+def beta_sampler_loss(q_reward: th.Tensor, risk: th.Tensor, threshold: float, penalty: float) -> th.Tensor:
+    """SRCPO's outer loss for beta draws (n_beta, n_s0): -E[Q_r] + k relu(R(beta) - d/(1-gamma)), where
+    R(beta) is the sub-risk averaged over initial states for each draw (baselines.md, beta loss)."""
+    return -q_reward.mean() + penalty * th.relu(risk.mean(-1) - threshold).mean()
+
+
 class BetaStateWrapper(gym.Wrapper):
     """Appends the J encoded beta_t to a Box observation; beta_0 is drawn at every reset from the
-    distribution the algorithm last set (`set_beta_distribution`); `info["beta"]` holds beta_{t+1}."""
+    distribution the algorithm last set (`set_beta_distribution`); `info["beta"]` holds beta_{t+1} and
+    `info["episode_initial_obs"]` the episode's first (augmented) observation."""
 
     def __init__(self, env: gym.Env, n_levels: int = 1, z_max: float = 100.0, gamma: float = 0.99) -> None:
         super().__init__(env)
@@ -76,6 +84,7 @@ class BetaStateWrapper(gym.Wrapper):
         self.beta_mean = np.full(n_levels, 0.5 * self.z_max)
         self.beta_std = 0.0
         self.beta = self.beta_mean.copy()
+        self.initial_obs: np.ndarray | None = None
         self._rng = np.random.default_rng()
 
     def set_beta_distribution(self, mean: np.ndarray, std: float) -> None:
@@ -100,9 +109,11 @@ class BetaStateWrapper(gym.Wrapper):
             self._rng = np.random.default_rng(kwargs["seed"] + 7919)
         obs, info = self.env.reset(**kwargs)
         self.beta = self._draw()
-        return self._augment(obs), {**info, "beta": self.beta.copy()}
+        self.initial_obs = self._augment(obs)
+        return self.initial_obs.copy(), {**info, "beta": self.beta.copy()}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
         self.beta = (self.beta - float(info.get("cost", 0.0))) / self.gamma
-        return self._augment(obs), reward, terminated, truncated, {**info, "beta": self.beta.copy()}
+        info = {**info, "beta": self.beta.copy(), "episode_initial_obs": self.initial_obs}
+        return self._augment(obs), reward, terminated, truncated, info

@@ -1,7 +1,9 @@
-"""Quantile critics of the discounted cost return Z(s) (QR-DQN style), used by SRCPO for its risk.
+"""Action-conditioned quantile critics (QR-DQN style) of SRCPO's reward and discounted cost returns.
 
-The head emits non-negative increments (softplus) whose cumulative sum gives sorted quantiles, clipped to
-[0, z_max] (SRCPO: softplus cost head, clip [0, 100]); the loss is the quantile Huber loss.
+A critic maps (features(s, beta_t), a) to n sorted quantiles. The cost head emits non-negative increments
+(softplus) whose cumulative sum is clipped to [0, z_max] (SRCPO: softplus cost head, clip [0, 100]); the
+reward head is unbounded (first output plus softplus increments). The loss is the quantile Huber loss of
+Dabney et al. (2018, eq. 10) against pooled target atoms (SRCPO: 2 critics x 25 quantiles, 50 targets).
 """
 
 from __future__ import annotations
@@ -16,10 +18,16 @@ def quantile_midpoints(n: int) -> th.Tensor:
 
 
 class QuantileCritic(nn.Module):
-    """MLP s -> n sorted quantiles of Z(s) in [0, z_max]."""
+    """MLP (features, action) -> n sorted quantiles; `z_max` set: a cost critic in [0, z_max], None: a
+    reward critic on the real line."""
 
     def __init__(
-        self, in_dim: int, n_quantiles: int, net_arch: list[int], activation: type[nn.Module], z_max: float
+        self,
+        in_dim: int,
+        n_quantiles: int,
+        net_arch: list[int],
+        activation: type[nn.Module],
+        z_max: float | None,
     ) -> None:
         super().__init__()
         layers: list[nn.Module] = []
@@ -27,11 +35,20 @@ class QuantileCritic(nn.Module):
             layers += [nn.Linear(in_dim, width), activation()]
             in_dim = width
         self.net = nn.Sequential(*layers, nn.Linear(in_dim, n_quantiles))
-        self.z_max = float(z_max)
+        self.z_max = None if z_max is None else float(z_max)
 
-    def forward(self, features: th.Tensor) -> th.Tensor:
-        increments = nn.functional.softplus(self.net(features))
-        return th.cumsum(increments, -1).clamp(max=self.z_max)
+    def forward(self, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """Sorted quantiles (B, n) at (features, actions)."""
+        out = self.net(th.cat([features, actions], -1))
+        if self.z_max is not None:
+            return th.cumsum(nn.functional.softplus(out), -1).clamp(max=self.z_max)
+        increments = th.cat([out[:, :1], nn.functional.softplus(out[:, 1:])], -1)
+        return th.cumsum(increments, -1)
+
+
+def pooled_quantiles(critics: nn.ModuleList, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
+    """All critics' quantiles side by side (B, n_critics * n): equally weighted atoms of one distribution."""
+    return th.cat([critic(features, actions) for critic in critics], -1)
 
 
 def quantile_huber_loss(quantiles: th.Tensor, targets: th.Tensor, kappa: float = 1.0) -> th.Tensor:

@@ -48,6 +48,11 @@ class SpectralRisk:
         excess = th.relu(samples.unsqueeze(-1) - beta.unsqueeze(-2)).mean(-2)  # (..., J): E[(Z - b_j)^+]
         return self.eta0 * samples.mean(-1) + (excess * d_eta).sum(-1) + self.conjugate(beta)
 
+    def policy_part(self, samples: th.Tensor, beta: th.Tensor) -> th.Tensor:
+        """The sub-risk without the conjugate (constant in the policy): the action value SRCPO's constraint
+        gradient uses, eta_0 E[Z] + sum_j d_eta_j E[(Z - beta_j)^+] for quantiles of Z(s, beta_t, a)."""
+        return self.sub_risk(samples, beta) - self.conjugate(beta)
+
     def risk(self, samples: th.Tensor) -> th.Tensor:
         """R(Z) itself for a 1-D sample set: the sub-risk minimised over beta. The bracket is piecewise
         linear in each beta_j with kinks at the samples, so searching beta over the samples is exact."""

@@ -4,7 +4,8 @@ The CPO step (Achiam et al. 2017, Sec. 6.1) solves, for objective gradient g, co
 constraint value c (<= 0 is feasible) and Fisher matrix H,
     max_x g^T x   s.t.   c + b^T x <= 0,   x^T H x / 2 <= delta,
 in closed form through its two-variable dual; when no x satisfies both it returns the recovery step
--sqrt(2 delta / b^T H^-1 b) H^-1 b, which only reduces the constraint.
+-sqrt(2 delta / b^T H^-1 b) H^-1 b, which only reduces the constraint. SRCPO solves one such problem per
+beta chunk (its own g, b, c and H) and averages the chunks' steps (`chunk_step`, `average_steps`).
 """
 
 from __future__ import annotations
@@ -102,3 +103,24 @@ def cpo_step(g: th.Tensor, b: th.Tensor, c: float, v: th.Tensor, w: th.Tensor, d
     lam = min(cands)[1]
     nu = max(0.0, (lam * c + r) / s)
     return CPOStep((v - nu * w) / lam, "cpo", lam=lam, nu=nu)
+
+
+def chunk_step(
+    g: th.Tensor,
+    b: th.Tensor,
+    c: float,
+    hvp: Callable[[th.Tensor], th.Tensor],
+    delta: float,
+    cg_iters: int = 10,
+) -> CPOStep:
+    """One chunk's step: v = H^-1 g and w = H^-1 b by CG, then CPO's closed form (recovery if infeasible)."""
+    v = conjugate_gradient(hvp, g, cg_iters)
+    w = conjugate_gradient(hvp, b, cg_iters)
+    return cpo_step(g, b, c, v, w, delta)
+
+
+def average_steps(steps: list[CPOStep]) -> th.Tensor:
+    """The chunks' steps averaged (SRCPO: "the chunk steps are averaged")."""
+    if not steps:
+        raise ValueError("average_steps needs at least one chunk step")
+    return th.stack([s.x for s in steps]).mean(0)

@@ -78,7 +78,7 @@ methods:
       buffer_size: 1000000
       gamma: 0.99
       tau: 0.005
-      ent_coef: 0.2              # OmniSafe: alpha fixed at 0.2
+      ent_coef: 0.2              # OmniSafe 0.5.0 SACLag.yaml: alpha 0.2, auto_alpha False (ch6 compares with OmniSafe's own runs)
       multiplier: lag
       cost_limit: 25.0           # OmniSafe default, per 1000-step episode
       multiplier_kwargs: {lr: 1.0e-5, lambda_init: 0.001}
@@ -94,7 +94,7 @@ methods:
       buffer_size: 1000000
       gamma: 0.99
       tau: 0.005
-      ent_coef: 0.2
+      ent_coef: 0.2              # OmniSafe 0.5.0 SACPID.yaml: alpha 0.2, auto_alpha False
       multiplier: pid
       cost_limit: 25.0
       multiplier_kwargs: {kp: 1.0e-6, ki: 1.0e-7, kd: 1.0e-7, lambda_init: 0.001}
@@ -115,6 +115,17 @@ methods:
       target_kl: 0.02            # early stop
       max_grad_norm: 40.0
       ent_coef: 0.0
+      obs_normalize: true          # OmniSafe obs_normalize True: running mean/std, clip 5, saved with the policy
+      lr_decay: linear             # OmniSafe linear_lr_decay True: the actor's lr decays linearly to 0
+      critic_lr_decay: constant    # OmniSafe: the critics' Adam has no scheduler (lr 3e-4 throughout)
+      log_std_init: 0.0            # OmniSafe: log_std = 0 (std 1); std_range [0.5, 0.1] unused (exploration_noise_anneal False)
+      init: kaiming_uniform        # OmniSafe weight_initialization_mode
+      adv_norm: rollout            # OmniSafe buffer: A_r standardised over the whole epoch, not per minibatch
+      cost_adv_norm: center        # OmniSafe standardized_cost_adv: A_c only centred (mean subtracted)
+      critic_norm_coef: 0.001      # OmniSafe use_critic_norm True, critic_norm_coeff 0.001 (L2 on critic params)
+      separate_optimizers: true    # OmniSafe: actor, reward critic (and cost critic) each own an Adam and a grad clip
+      kl_stop: omnisafe            # OmniSafe kl_early_stop: stop when the epoch's KL(old || new) > target_kl after a pass
+      adam_eps: 1.0e-8             # OmniSafe: torch.optim.Adam's default eps (SB3 uses 1e-5)
       cost_limit: 25.0
       pid_kwargs: {kp: 0.1, ki: 0.01, kd: 0.01, lambda_init: 0.001, d_delay: 10, p_ema: 0.95, d_ema: 0.95}
     policy: {net_arch: [64, 64], optimizer: adam, activation: tanh}
@@ -125,14 +136,28 @@ methods:
       n_steps: 30000             # authors: 30000 steps per epoch
       batch_size: 30000          # full-batch updates, 80 iterations (spinning-up style)
       n_epochs: 80
-      learning_rate: 3.0e-4      # authors: pi 3e-4 (V 1e-3, V_p 1e-4; one SB3 optimiser here)
+      learning_rate: 3.0e-4      # authors: pi_lr 3e-4
       gamma: 0.99
       gae_lambda: 0.97
       clip_range: 0.2
       target_kl: 0.01
       ent_coef: 0.0
+      max_grad_norm: 1.0e+10     # authors: no gradient clipping (a bound never reached)
+      lr_decay: linear           # authors: LinearLR(1 -> 0) on every optimiser, stepped per epoch
+      separate_optimizers: true  # authors: pi, V, V_c, V_p each own an Adam
+      critic_lr: 1.0e-3          # authors: vf_lr 1e-3 for V and V_c
+      reach_lr: 1.0e-4           # authors: pvf_lr 1e-4 for V_p
+      critic_lr_decay: linear    # authors: the value lrs decay to 0 too
+      critic_iters: 80           # authors: train_v_iters 80, after the policy loop, independent of its KL stop
+      kl_stop: spinup            # authors: before each pi step, mean(logp_old - logp) > 1.2 target_kl
+      adam_eps: 1.0e-8           # authors: torch.optim.Adam's default eps (SB3 uses 1e-5)
+      log_std_init: -0.5         # authors: log_std init -0.5
+      init: kaiming_uniform      # authors: torch's default nn.Linear init
+      adv_norm: rollout          # authors: A standardised over the epoch
+      cost_adv_norm: center      # authors: A_c only centred
       reach_gamma: 0.99
       lambda_lr: 5.0e-5
+      lambda_lr_decay: linear    # authors: the multiplier's lr decays to 0 as well
       theta_init: 0.25
       cost_limit: 0.0
     policy: {net_arch: [256, 256], optimizer: adam, activation: tanh}
@@ -150,6 +175,16 @@ methods:
       target_kl: 0.02
       max_grad_norm: 40.0
       ent_coef: 0.0
+      obs_normalize: true          # OmniSafe obs_normalize True: running mean/std, clip 5, saved with the policy
+      lr_decay: linear             # OmniSafe linear_lr_decay True: the actor's lr decays linearly to 0
+      critic_lr_decay: constant    # OmniSafe: the critics' Adam has no scheduler (lr 3e-4 throughout)
+      log_std_init: 0.0            # OmniSafe: log_std = 0 (std 1); std_range [0.5, 0.1] unused (exploration_noise_anneal False)
+      init: kaiming_uniform        # OmniSafe weight_initialization_mode
+      adv_norm: rollout            # OmniSafe buffer: A_r standardised over the whole epoch, not per minibatch
+      critic_norm_coef: 0.001      # OmniSafe use_critic_norm True, critic_norm_coeff 0.001 (L2 on critic params)
+      separate_optimizers: true    # OmniSafe: actor, reward critic (and cost critic) each own an Adam and a grad clip
+      kl_stop: omnisafe            # OmniSafe kl_early_stop: stop when the epoch's KL(old || new) > target_kl after a pass
+      adam_eps: 1.0e-8             # OmniSafe: torch.optim.Adam's default eps (SB3 uses 1e-5)
       safety_budget: 25.0
       upper_budget: 25.0
       saute_gamma: 0.999
@@ -170,37 +205,51 @@ methods:
       gamma: 0.99
       tau: 0.005
       ent_coef: auto_1.0         # ALF: each policy's temperature starts at 1 and is learned
-      editor_ent_init: 1.0
-      weight_lr: 1.0e-2
-      cost_threshold: 5.0e-4     # ALF safety-gym threshold on r_c = -cost (per step)
-    policy: {net_arch: [256, 256], optimizer: adam}
-  srcpo:                         # SRCPO (Kim et al. 2024; the authors' safetygym.yaml, baselines.md)
+      editor_ent_init: 1.0       # ALF SEditorAlgorithm initial_alpha 1 (the editor's temperature)
+      utility_min_prob: 0.184    # ALF safe-locomotion target_entropy: min_prob 0.184 (utility policy)
+      editor_min_prob: 0.05      # ALF safe-locomotion target_entropy: min_prob 0.05 (editor)
+      train_freq: 100            # ALF safe-locomotion unroll_length 100 (1 env): one iteration per call
+      gradient_steps: 100        # ALF num_updates_per_train_iter 100
+      unroll_length: 100         # ALF unroll_length: env steps per iteration and of the rollout the weights see
+      weight_update: per_iteration  # ALF after_train_iter; old behaviour: per_gradient_step
+      weight_source: rollout     # ALF: the latest rollout's untransformed costs; old behaviour: replay
+      trained_weights: cost      # ALF thresholds [None, thr]: only the cost weight learns; old: both
+      weight_cap: 50.0           # ALF safe-locomotion max_weight 50 on softplus(lambda); old: null
+      weight_lr: 1.0e-2          # ALF LagrangianRewardWeightAlgorithm AdamTF lr 1e-2
+      cost_threshold: 5.0e-4     # ALF safety-gym threshold on r_c = -cost (per step; the locomotion one is a speed)
+    policy: {net_arch: [256, 256], optimizer: adam}  # ALF safe-locomotion hidden (256, 256); initial collect 50000: see README
+  srcpo:                         # SRCPO (Kim et al. 2024), off-policy as the authors' algorithm; safetygym.yaml, baselines.md
     algo: srcpo
     label: SRCPO
     sb3:
-      n_steps: 1000              # authors: 1000 steps per env per rollout (one beta chunk)
+      n_steps: 1000              # authors: env steps per env between updates (one beta chunk)
+      n_update_steps: 10000      # authors: newest transitions used by the policy step
+      chunk_steps: 1000          # one trust-region QP per 1000-step beta chunk of one env column; steps averaged
+      buffer_size: 100000        # authors: replay 1e5 (build_model caps it by the budget's buffer_size)
       gamma: 0.99
-      gae_lambda: 0.97
       learning_rate: 3.0e-4      # critic lr (the actor moves by the trust region)
+      critic_iters: 40           # authors: critic minibatch steps per update
+      critic_batch_size: 1000    # not published (choice): one update's worth of new transitions
+      target_tau: 1.0            # not published (choice): target critics copied at the start of each update
       cost_limit: 0.025          # per step; the constraint is R <= d / (1 - gamma)
       eta0: 0.0                  # CVaR_0.75: eta_0 = 0, d_eta = 4, alpha = 0.75
       delta_etas: [4.0]
       alphas: [0.75]
       z_max: 100.0               # cost head clip [0, 100]; also the range of beta
-      n_quantiles: 25
+      n_quantiles: 25            # per critic; 2 critics pool 50 target atoms
       n_critics: 2
       max_kl: 0.001
       damping: 0.01
       cg_iters: 10
       line_decay: 0.8
-      critic_iters: 40
-      critic_batch_size: 1000    # thesis/authors silent here; one rollout's worth
-      replay_size: 100000
-      max_grad_norm: 1.0
-      beta_std: 0.05             # con_beta_fix_std
+      line_steps: 15             # not published (choice): backtracking steps before the update is dropped
+      max_grad_norm: 1.0         # critics' gradient clip
+      beta_std: 0.05             # con_beta_fix_std (fraction of z_max)
       beta_lr: 3.0e-4
-      beta_penalty: 10.0
+      beta_penalty: 10.0         # k in -Q_r + k relu(R(beta) - d)
+      beta_draws: 16             # not published (choice): beta draws per sampler step
       beta_init: 0.01            # not published: beta = 1 < d/(1-gamma) = 2.5 (R(beta) >= beta, so a larger start is infeasible)
+      log_std_init: 0.0          # not published (choice): initial log std of the Gaussian policy
       normalize_obs: true
     policy: {net_arch: [512, 512], optimizer: adam, activation: leaky_relu}
 
