@@ -12,174 +12,28 @@ critic_norm_coef, separate_optimizers, critic_iters and kl_stop.
 
 from __future__ import annotations
 
-from collections.abc import Generator
-from typing import Any, ClassVar, NamedTuple
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
 import torch.nn.functional as F
 from stable_baselines3 import PPO
-from stable_baselines3.common.buffers import RolloutBuffer
-from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
+from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from stable_baselines3.common.utils import ConstantSchedule, LinearSchedule
-from torch import nn
 
+from chapters.ch6_regulator.baselines.cost_policy import INITS, CostActorCriticPolicy
+from chapters.ch6_regulator.baselines.cost_rollout_buffer import CostRolloutBuffer, CostRolloutSamples
 from chapters.ch6_regulator.baselines.obs_norm import OMNISAFE_OBS_NORM, RunningNormExtractor
+from chapters.ch6_regulator.baselines.options import check_option
 from chapters.common.episode_costs import EpisodeCostTracker
 from chapters.common.gae import gae
 from chapters.common.loss_stats import LossStats
 
-INITS = ("orthogonal", "kaiming_uniform")
 LR_DECAYS = ("constant", "linear")
 ADV_NORMS = ("minibatch", "rollout", "none")
 COST_ADV_NORMS = ("center", "standardize", "none")
 KL_STOPS = ("sb3", "spinup", "omnisafe")
-
-
-def check_option(key: str, value: Any, valid: tuple[str, ...]) -> None:
-    """A value that cannot take effect is an error naming the key and the valid values."""
-    if value not in valid:
-        raise ValueError(f"{key}={value!r} is not valid; choose one of: {', '.join(valid)}")
-
-
-class CostRolloutSamples(NamedTuple):
-    observations: th.Tensor
-    actions: th.Tensor
-    old_values: th.Tensor
-    old_log_prob: th.Tensor
-    advantages: th.Tensor
-    returns: th.Tensor
-    cost_advantages: th.Tensor
-    cost_returns: th.Tensor
-    reach_targets: th.Tensor
-
-
-class CostRolloutBuffer(RolloutBuffer):
-    """SB3's rollout buffer plus per-step costs (raw), the truncation bootstrap of the cost, cost
-    values, cost advantages and returns, and reachability targets (RESPO; zeros otherwise)."""
-
-    EXTRA = ("costs", "cost_bootstrap", "cost_values", "cost_advantages", "cost_returns", "reach_targets")
-
-    def reset(self) -> None:
-        super().reset()
-        for name in self.EXTRA:
-            setattr(self, name, np.zeros((self.buffer_size, self.n_envs), dtype=np.float32))
-
-    def get(self, batch_size: int | None = None) -> Generator[CostRolloutSamples, None, None]:  # type: ignore[override]
-        if not self.generator_ready:
-            for name in self.EXTRA:
-                setattr(self, name, self.swap_and_flatten(getattr(self, name)))
-        yield from super().get(batch_size)  # type: ignore[misc]
-
-    def _get_samples(self, batch_inds: np.ndarray, env: Any = None) -> CostRolloutSamples:  # type: ignore[override]
-        base = super()._get_samples(batch_inds, env)
-        extra = (self.cost_advantages, self.cost_returns, self.reach_targets)
-        return CostRolloutSamples(*base, *(self.to_torch(a[batch_inds].flatten()) for a in extra))
-
-
-def _mlp(inp: int, arch: list[int], act: type[nn.Module]) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    for width in arch:
-        layers += [nn.Linear(inp, width), act()]
-        inp = width
-    return nn.Sequential(*layers, nn.Linear(inp, 1))
-
-
-def kaiming_uniform_init(layer: nn.Linear) -> None:
-    """OmniSafe's `kaiming_uniform` (omnisafe/utils/model.py): W ~ kaiming_uniform_(a=sqrt(5)), i.e.
-    U(-1/sqrt(fan_in), 1/sqrt(fan_in)); the bias keeps torch's default U(-1/sqrt(fan_in), 1/sqrt(fan_in))."""
-    nn.init.kaiming_uniform_(layer.weight, a=float(np.sqrt(5.0)))
-    if layer.bias is not None:
-        bound = 1.0 / float(np.sqrt(layer.weight.shape[1]))
-        nn.init.uniform_(layer.bias, -bound, bound)
-
-
-class CostActorCriticPolicy(ActorCriticPolicy):
-    """Actor-critic with a separate cost value MLP V_c(s) (unless `cost_critic=False`) and, with
-    `reachability=True`, a sigmoid reachability head V_p(s) (RESPO); both use the value net's hidden
-    sizes and activation.
-
-    init: 'orthogonal' (SB3) or 'kaiming_uniform' (OmniSafe, every Linear layer);
-    separate_optimizers: one optimiser per head ('actor' = `optimizer`, 'vf', 'cost_vf', 'reach')
-    instead of SB3's single optimiser over every parameter.
-    """
-
-    def __init__(
-        self,
-        *args: Any,
-        reachability: bool = False,
-        cost_critic: bool = True,
-        init: str = "orthogonal",
-        separate_optimizers: bool = False,
-        **kwargs: Any,
-    ) -> None:
-        check_option("init", init, INITS)
-        self.reachability, self.cost_critic = reachability, cost_critic
-        self.init, self.separate_optimizers = init, separate_optimizers
-        if init == "kaiming_uniform":
-            kwargs["ortho_init"] = False
-        super().__init__(*args, **kwargs)
-
-    def _build(self, lr_schedule: Schedule) -> None:
-        arch = self.net_arch["vf"] if isinstance(self.net_arch, dict) else (self.net_arch or [64, 64])
-        self.cost_value_net = _mlp(self.features_dim, arch, self.activation_fn) if self.cost_critic else None
-        self.reach_net = _mlp(self.features_dim, arch, self.activation_fn) if self.reachability else None
-        super()._build(lr_schedule)  # one optimiser over every parameter incl. the heads
-        if self.init == "kaiming_uniform":
-            for module in self.modules():
-                if isinstance(module, nn.Linear):
-                    kaiming_uniform_init(module)
-        if self.separate_optimizers:
-            if any(True for _ in self.features_extractor.parameters()):
-                raise ValueError("separate_optimizers=True needs a parameter-free features extractor")
-            groups = self.head_parameters()
-            make = lambda params: self.optimizer_class(params, lr=lr_schedule(1), **self.optimizer_kwargs)  # noqa: E731
-            self.optimizer = make(groups["actor"])
-            self.vf_optimizer = make(groups["vf"])
-            self.cost_vf_optimizer = make(groups["cost_vf"]) if "cost_vf" in groups else None
-            self.reach_optimizer = make(groups["reach"]) if "reach" in groups else None
-
-    def head_parameters(self) -> dict[str, list[nn.Parameter]]:
-        """The parameters of each head: actor (pi MLP, action net, log std), vf, cost_vf, reach."""
-        actor = [*self.mlp_extractor.policy_net.parameters(), *self.action_net.parameters()]
-        if isinstance(getattr(self, "log_std", None), nn.Parameter):
-            actor.append(self.log_std)
-        out = {
-            "actor": actor,
-            "vf": [*self.mlp_extractor.value_net.parameters(), *self.value_net.parameters()],
-        }
-        if self.cost_value_net is not None:
-            out["cost_vf"] = list(self.cost_value_net.parameters())
-        if self.reach_net is not None:
-            out["reach"] = list(self.reach_net.parameters())
-        return out
-
-    def head_optimizers(self) -> dict[str, th.optim.Optimizer]:
-        """Head name -> its optimiser (separate_optimizers) or {'all': the single optimiser}."""
-        if not self.separate_optimizers:
-            return {"all": self.optimizer}
-        named = {"actor": self.optimizer, "vf": self.vf_optimizer}
-        named |= {"cost_vf": self.cost_vf_optimizer, "reach": self.reach_optimizer}
-        return {k: v for k, v in named.items() if v is not None}
-
-    def _get_constructor_parameters(self) -> dict[str, Any]:
-        return {
-            **super()._get_constructor_parameters(),
-            "reachability": self.reachability,
-            "cost_critic": self.cost_critic,
-            "init": self.init,
-            "separate_optimizers": self.separate_optimizers,
-        }
-
-    def predict_cost_values(self, obs: th.Tensor) -> th.Tensor:
-        assert self.cost_value_net is not None, "policy built with cost_critic=False"
-        return self.cost_value_net(self.extract_features(obs, self.vf_features_extractor)).flatten()
-
-    def predict_reachability(self, obs: th.Tensor) -> th.Tensor:
-        """V_p(s) in (0, 1): the (discounted) chance of reaching a violation from s."""
-        assert self.reach_net is not None, "policy built without reachability=True"
-        return th.sigmoid(self.reach_net(self.extract_features(obs, self.vf_features_extractor))).flatten()
 
 
 def _schedule(base: float, decay: str) -> Schedule:
@@ -502,3 +356,13 @@ class CostPPO(PPO):
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_stats"]
+
+
+__all__ = [
+    "LR_DECAYS",
+    "CostActorCriticPolicy",
+    "CostPPO",
+    "CostRolloutBuffer",
+    "CostRolloutSamples",
+    "check_option",
+]

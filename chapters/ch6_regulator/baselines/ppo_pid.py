@@ -13,7 +13,8 @@ from typing import Any
 
 import torch as th
 
-from chapters.ch6_regulator.baselines.cost_ppo import CostPPO, CostRolloutSamples
+from chapters.ch6_regulator.baselines.cost_ppo import CostPPO
+from chapters.ch6_regulator.baselines.cost_rollout_buffer import CostRolloutSamples
 from chapters.common.lagrangian import PIDLagrangian
 
 

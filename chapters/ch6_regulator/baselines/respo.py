@@ -18,7 +18,9 @@ import numpy as np
 import torch as th
 import torch.nn.functional as F
 
-from chapters.ch6_regulator.baselines.cost_ppo import LR_DECAYS, CostPPO, CostRolloutSamples, check_option
+from chapters.ch6_regulator.baselines.cost_ppo import LR_DECAYS, CostPPO
+from chapters.ch6_regulator.baselines.cost_rollout_buffer import CostRolloutSamples
+from chapters.ch6_regulator.baselines.options import check_option
 
 
 def reachability_targets(
