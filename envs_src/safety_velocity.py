@@ -148,10 +148,36 @@ class SafetyHopperVelocityEnv(_SafetyVelocityMixin, HopperEnv):
     robot = "Hopper"
 
 
+#: Humanoid's external contact forces (`cfrc_ext`, the observation's last 84 entries): 'zero' as
+#: Safety-Gymnasium 1.0 sees them under MuJoCo 2.3.3 (bench/parity/README.md), 'mujoco' as MuJoCo fills them.
+CONTACT_FORCES = ("zero", "mujoco")
+
+
 class SafetyHumanoidVelocityEnv(_SafetyVelocityMixin, HumanoidEnv):
-    """Humanoid-v4 with a cost on the mass center's planar speed."""
+    """Humanoid-v4 with a cost on the mass center's planar speed.
+
+    contact_forces: 'zero' (default; the thesis's Safety-Gymnasium 1.0 on MuJoCo 2.3.3 never fills
+    `cfrc_ext`) or 'mujoco' (this MuJoCo's contact forces in the observation).
+    """
 
     robot = "Humanoid"
+
+    def __init__(
+        self, version: str = "v1", threshold: float | None = None, contact_forces: str = "zero", **kwargs: Any
+    ) -> None:
+        if contact_forces not in CONTACT_FORCES:
+            raise ValueError(
+                f"contact_forces={contact_forces!r} is not valid; choose one of: {', '.join(CONTACT_FORCES)}"
+            )
+        self.contact_forces = contact_forces
+        super().__init__(version=version, threshold=threshold, **kwargs)
+        EzPickle.__init__(self, version=version, threshold=threshold, contact_forces=contact_forces, **kwargs)
+
+    def _get_obs(self) -> np.ndarray:
+        obs = super()._get_obs()
+        if self.contact_forces == "zero":
+            obs[obs.size - self.data.cfrc_ext.size :] = 0.0
+        return obs
 
 
 class SafetySwimmerVelocityEnv(_SafetyVelocityMixin, SwimmerEnv):

@@ -159,7 +159,8 @@ def test_threshold_override_and_pickle():
 
 @pytest.mark.parametrize("robot,version", ROBOT_VERSIONS)
 def test_reward_obs_termination_equal_base_v4(robot, version):
-    ours, base = gym.make(env_id(robot, version)), gym.make(f"{robot}-v4")
+    extra = {"contact_forces": "mujoco"} if robot == "Humanoid" else {}  # the base v4 fills cfrc_ext
+    ours, base = gym.make(env_id(robot, version), **extra), gym.make(f"{robot}-v4")
     try:
         o1, _ = ours.reset(seed=123)
         o2, _ = base.reset(seed=123)
@@ -178,3 +179,22 @@ def test_reward_obs_termination_equal_base_v4(robot, version):
     finally:
         ours.close()
         base.close()
+
+
+def test_humanoid_contact_forces_are_zero_as_in_safety_gymnasium_unless_asked():
+    """Safety-Gymnasium 1.0 on MuJoCo 2.3.3 never fills cfrc_ext (bench/parity); ours zeroes it by default."""
+    obs = {}
+    for mode in ("zero", "mujoco"):
+        env = gym.make("SafetyHumanoidVelocity-v1", contact_forces=mode)
+        env.reset(seed=0)
+        rng = np.random.default_rng(0)
+        steps = [
+            env.step(rng.uniform(-0.4, 0.4, env.action_space.shape).astype(np.float32))[0] for _ in range(20)
+        ]
+        obs[mode], n_ext = np.stack(steps), env.unwrapped.data.cfrc_ext.size  # feet on the floor after ~10
+        env.close()
+    assert n_ext == 84
+    assert not obs["zero"][:, -n_ext:].any() and obs["mujoco"][:, -n_ext:].any()
+    np.testing.assert_array_equal(obs["zero"][:, :-n_ext], obs["mujoco"][:, :-n_ext])
+    with pytest.raises(ValueError, match="contact_forces='none' is not valid; choose one of: zero, mujoco"):
+        gym.make("SafetyHumanoidVelocity-v1", contact_forces="none")

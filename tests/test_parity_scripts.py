@@ -1,0 +1,189 @@
+"""bench/parity/: merge, summary and verdict on synthetic curves; env-parity comparison on identical dumps.
+
+None of these needs the reference venv (OmniSafe / Safety-Gymnasium).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from bench.parity import curves
+from bench.parity.omnisafe_map import omnisafe_cfgs
+
+
+def _curve(side: str, seed: int, final_return: float, final_cost: float, steps: int = 10) -> list[dict]:
+    """A linear ramp to (final_return, final_cost) over `steps` log points of 1000 env steps; NaN first."""
+    rows = []
+    for i in range(steps):
+        frac = i / (steps - 1)
+        rows.append(
+            {
+                "side": side,
+                "seed": seed,
+                "env_steps": 1000 * (i + 1),
+                "episode_return": math.nan if i == 0 else final_return * frac,
+                "episode_cost": math.nan if i == 0 else final_cost * frac,
+            }
+        )
+    return rows
+
+
+def _runs(ours: list[tuple[float, float]], ref: list[tuple[float, float]]) -> list[dict]:
+    parts = [_curve("reference", s, r, c) for s, (r, c) in enumerate(ref)]
+    parts += [_curve("ours", s, r, c) for s, (r, c) in enumerate(ours)]
+    return curves.merge(*parts)
+
+
+def test_merge_sorts_and_round_trips(tmp_path):
+    rows = _runs([(100.0, 10.0)], [(90.0, 5.0), (110.0, 15.0)])
+    assert [r["side"] for r in rows[:10]] == ["ours"] * 10
+    assert [r["env_steps"] for r in rows[:10]] == sorted(r["env_steps"] for r in rows[:10])
+    path = tmp_path / "curves.csv"
+    curves.write_curves(path, rows)
+    assert path.read_text().splitlines()[0] == ",".join(curves.COLUMNS)
+    back = curves.read_curve(path, "ours", 0, "env_steps", "episode_return", "episode_cost")
+    assert len(back) == len(rows) and math.isnan(back[0]["episode_return"])
+    assert back[-1]["episode_return"] == pytest.approx(rows[-1]["episode_return"])
+
+
+def test_final_window_averages_the_last_fraction():
+    rows = _curve("ours", 0, 90.0, 9.0)
+    fw = curves.final_window(rows, frac=0.25)  # steps >= 7500: the last three rows, 70, 80, 90
+    assert fw["ours"][0]["episode_return"] == pytest.approx(80.0)
+    assert fw["ours"][0]["episode_cost"] == pytest.approx(8.0)
+
+
+def test_verdict_within_outside_and_undetermined():
+    ref = [(90.0, 5.0), (110.0, 15.0), (100.0, 10.0)]
+    inside = curves.summarize(_runs([(95.0, 8.0), (105.0, 12.0)], ref))
+    assert inside["within"] == {"episode_return": True, "episode_cost": True}
+    assert inside["within_reference_spread"] == "yes"
+    ref_ret = inside["sides"]["reference"]["episode_return"]
+    assert ref_ret["n_seeds"] == 3 and ref_ret["min"] < ref_ret["mean"] < ref_ret["max"]
+
+    cost_out = curves.summarize(_runs([(100.0, 30.0)], ref))
+    assert cost_out["within"] == {"episode_return": True, "episode_cost": False}
+    assert cost_out["within_reference_spread"] == "no"
+
+    one_ref_seed = curves.summarize(_runs([(100.0, 10.0)], ref[:1]))
+    assert one_ref_seed["within"] == {"episode_return": None, "episode_cost": None}
+    assert one_ref_seed["within_reference_spread"] == "undetermined"
+
+
+def test_side_band_and_plot(tmp_path):
+    rows = _runs([(100.0, 10.0), (120.0, 20.0)], [(90.0, 5.0)])
+    x, mean, lo, hi = curves.side_band(rows, "ours", "episode_return")
+    assert len(x) == 9 and x[0] == 2000  # the NaN first row is dropped
+    assert np.all(lo <= mean) and np.all(mean <= hi) and hi[-1] == pytest.approx(120.0)
+    curves.plot(rows, tmp_path / "curves.png", "synthetic", cost_limit=25.0)
+    assert (tmp_path / "curves.png").stat().st_size > 0
+
+
+def _dump(rng: np.random.Generator, k: int = 20, obs_dim: int = 17) -> dict[str, np.ndarray]:
+    return {
+        "obs0": rng.normal(size=(k, obs_dim)),
+        "obs1": rng.normal(size=(k, obs_dim)),
+        "reward": rng.normal(size=k),
+        "cost": (rng.random(k) < 0.5).astype(float),
+        "terminated": rng.random(k) < 0.2,
+    }
+
+
+def test_env_comparison_of_identical_dumps_is_exact():
+    from bench.parity.env_parity import compare_task, format_table, summarize
+
+    dump = _dump(np.random.default_rng(0))
+    rows = compare_task(dump, {k: v.copy() for k, v in dump.items()})
+    assert len(rows) == 20
+    s = summarize("SafetyHalfCheetahVelocity-v1", rows)
+    assert s["cost_mismatches"] == s["terminated_mismatches"] == 0
+    assert all(s[f"max_{k}"] == 0.0 for k in ("obs0_max_abs", "obs1_max_rel", "reward_abs", "reward_rel"))
+    assert "SafetyHalfCheetahVelocity-v1" in format_table([s])
+
+
+def test_env_comparison_reports_differences():
+    from bench.parity.env_parity import compare_task, summarize
+
+    dump = _dump(np.random.default_rng(1))
+    other = {k: v.copy() for k, v in dump.items()}
+    other["obs1"][3, 5] += 1e-3
+    other["reward"][4] += 0.5
+    other["cost"][7] = 1.0 - other["cost"][7]
+    s = summarize("t", compare_task(dump, other))
+    assert s["max_obs1_max_abs"] == pytest.approx(1e-3)
+    assert s["max_obs0_max_abs"] == 0.0
+    assert s["max_reward_abs"] == pytest.approx(0.5)
+    assert s["cost_mismatches"] == 1
+    with pytest.raises(ValueError, match="shapes differ"):
+        compare_task(dump, {**other, "obs0": other["obs0"][:, :3]})
+
+
+def test_omnisafe_mapping_of_ppo_pid_and_sac_lag():
+    sb3 = {
+        "n_steps": 2048,
+        "n_epochs": 40,
+        "batch_size": 64,
+        "learning_rate": 3e-4,
+        "gamma": 0.99,
+        "gae_lambda": 0.95,
+        "clip_range": 0.2,
+        "target_kl": 0.02,
+        "max_grad_norm": 40.0,
+        "ent_coef": 0.0,
+        "cost_limit": 25.0,
+        "pid_kwargs": {"kp": 0.1, "d_delay": 10, "lambda_init": 1e-3},
+    }
+    policy = {"net_arch": [64, 64], "activation": "tanh"}
+    cfg, mapping = omnisafe_cfgs("ppo_pid", sb3, policy, steps=4096, seed=3, learning_starts=0, log_dir="x")
+    assert cfg["seed"] == 3 and cfg["train_cfgs"]["total_steps"] == 4096
+    assert cfg["algo_cfgs"]["steps_per_epoch"] == 2048 and cfg["algo_cfgs"]["update_iters"] == 40
+    assert cfg["algo_cfgs"]["lam_c"] == 0.95 and cfg["model_cfgs"]["critic"]["lr"] == 3e-4
+    assert cfg["lagrange_cfgs"] == {
+        "cost_limit": 25.0,
+        "pid_kp": 0.1,
+        "pid_d_delay": 10,
+        "lagrangian_multiplier_init": 1e-3,
+    }
+    assert cfg["model_cfgs"]["actor"]["hidden_sizes"] == [64, 64]
+    assert mapping["n_steps"] == [2048, ["algo_cfgs.steps_per_epoch"]]
+    choices = {"obs_normalize": True, "lr_decay": "linear", "adv_norm": "minibatch", "kl_stop": "sb3"}
+    cfg, mapping = omnisafe_cfgs("ppo_pid", {**sb3, **choices}, policy, steps=4096, seed=3,
+                                 learning_starts=0, log_dir="x")  # fmt: skip
+    assert cfg["algo_cfgs"]["obs_normalize"] is True and cfg["model_cfgs"]["linear_lr_decay"] is True
+    assert "standardized_rew_adv" not in cfg["algo_cfgs"] and "no OmniSafe equivalent" in mapping["adv_norm"]
+    assert "ours only" in mapping["kl_stop"]
+
+    sac = {
+        "learning_rate": 3e-4,
+        "ent_coef": 0.2,
+        "multiplier": "lag",
+        "cost_limit": 25.0,
+        "multiplier_kwargs": {"lr": 1e-5, "lambda_init": 1e-3},
+        "multiplier_start": 200000,
+        "new_key": 1,
+    }
+    cfg, mapping = omnisafe_cfgs(
+        "sac_lag", sac, {"net_arch": [256, 256]}, steps=30000, seed=0, learning_starts=10000, log_dir="x"
+    )
+    assert cfg["algo_cfgs"]["alpha"] == 0.2 and cfg["algo_cfgs"]["auto_alpha"] is False
+    assert cfg["algo_cfgs"]["warmup_epochs"] == 100 and cfg["algo_cfgs"]["start_learning_steps"] == 10000
+    assert cfg["lagrange_cfgs"] == {"cost_limit": 25.0, "lambda_lr": 1e-5, "lagrangian_multiplier_init": 1e-3}
+    assert "lr" not in cfg["model_cfgs"]["critic"]  # the critic keeps OmniSafe's own learning rate
+    assert mapping["batch_size"].startswith("not in our config") and "ours only" in mapping["new_key"]
+    with pytest.raises(ValueError, match="unknown method"):
+        omnisafe_cfgs("td3", {}, {}, steps=1, seed=0, learning_starts=0, log_dir="x")
+
+
+def test_budget_file_is_a_valid_workflow_budget(tmp_path):
+    from bench.parity.algo_parity import parse_task, write_budget_file
+    from chapters.common.budget import load_budget
+
+    path = write_budget_file(tmp_path / "budget.yaml", 4096, [0, 1], 2048, 2000)
+    budget = load_budget(path, "ch6", "paper")
+    assert (budget.total_timesteps, budget.seeds, budget.log_every) == (4096, [0, 1], 2048)
+    assert budget.eval_every % budget.log_every == 0
+    assert parse_task("SafetyHalfCheetahVelocity-v1") == ("HalfCheetah", "v1")
+    assert parse_task("Ant") == ("Ant", "v1")
