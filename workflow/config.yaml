@@ -5,6 +5,10 @@ budget: quick
 # train in segments, each checkpointing segment_margin_minutes before its limit; the next job resumes.
 max_job_minutes: null
 segment_margin_minutes: 10
+# Training runs per GPU (chapters with train_gpus > 0): each GPU training job takes one `gpu_slots`, so a local
+# run with `--resources gpu_slots=<GPUs x runs_per_gpu>` keeps that many on the GPUs; above 1, SLURM jobs
+# ask for one GPU shard (--gres=shard:1, needs GRES sharding on the cluster) instead of a whole GPU.
+runs_per_gpu: 1
 
 chapters:
   ch6:
@@ -20,7 +24,7 @@ chapters:
       ppo_pid: 50                        # on-policy runs: under 3 min for 10k steps
       simmer: 50
       respo: 50
-      srcpo: 50                          # 79-100 s for 10k steps idle; halved for a loaded node
+      srcpo: 15                          # off-policy (authors' algorithm): 17.8 steps/s over 2k steps, loaded machine
     budgets:
       smoke:                             # CI: every method x task runs end to end in seconds
         total_timesteps: 300

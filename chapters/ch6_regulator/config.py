@@ -55,6 +55,10 @@ class MethodConfig(StrictModel):
     policy: PolicySettings = Field(default_factory=PolicySettings)
     action_noise_sigma: float | None = Field(None, description="Gaussian exploration noise (TD3)")
     regulator: RegulatorSettings | None = None
+    fast: bool | Literal["auto"] = Field(
+        "auto",
+        description="SAC-Reg's GPU fast path (fast_path.py): auto = on iff CUDA; true raises elsewhere",
+    )
 
 
 class TaskSettings(StrictModel):

@@ -7,8 +7,10 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from chapters.ch6_regulator.config import DEFAULT_CONFIG, load_config, resolve_method
+from chapters.ch6_regulator.fast_path import enable_fast_path
 from chapters.ch6_regulator.methods import ALGOS, build_model, prepare_env
 from chapters.ch6_regulator.tasks import make_task_env
 from chapters.common.cli import budget_from, max_runtime_s, run_entry, setup_process, train_parser
@@ -68,7 +70,14 @@ def main(argv: list[str] | None = None) -> None:
         device=device,
         progress=not args.no_progress,
         max_runtime_s=max_runtime_s(args),
+        prepare_model=lambda model: fast_path_record(model, method.fast),
     )
+
+
+def fast_path_record(model: Any, fast: bool | str) -> dict[str, Any]:
+    """Attach the GPU fast path where `fast` asks for it; the record says which path trains."""
+    trainer = enable_fast_path(model, fast)
+    return {"fast_path": trainer.describe() if trainer is not None else "off (eager SB3 path)", "fast": fast}
 
 
 if __name__ == "__main__":

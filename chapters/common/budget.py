@@ -128,6 +128,13 @@ class WorkflowConfig(StrictModel):
     segment_margin_minutes: float = Field(
         10, gt=0, description="a segment stops this long before its job's limit, to write its checkpoint"
     )
+    runs_per_gpu: int = Field(
+        1,
+        ge=1,
+        description="training runs that share one GPU (chapters with train_gpus > 0): each such job"
+        " takes one `gpu_slots` (local: --resources gpu_slots=<GPUs x runs_per_gpu>); above 1, SLURM"
+        " jobs request a GPU shard (--gres=shard:1) instead of a whole GPU",
+    )
 
     @model_validator(mode="after")
     def _margin_fits(self) -> WorkflowConfig:

@@ -46,6 +46,7 @@ def train_run(
     progress: bool = True,
     extras: CheckpointExtras | None = None,
     max_runtime_s: float | None = None,
+    prepare_model: Callable[[BaseAlgorithm], dict[str, Any] | None] | None = None,
 ) -> BaseAlgorithm:
     """Train (or resume) one run and write `train.csv`, `model.zip`, `provenance.json` at the end.
 
@@ -54,11 +55,13 @@ def train_run(
     config hash matches is resumed; one from a different config is discarded. SIGTERM (and the death of
     the workflow that started the job) saves a checkpoint before the process exits. `extras` checkpoints
     state outside the model (e.g. chapter 5's supervisor in the env) alongside it. On-policy methods stop
-    at exactly `budget.total_timesteps` env steps, like the off-policy ones.
+    at exactly `budget.total_timesteps` env steps, like the off-policy ones. `prepare_model` runs on the
+    new or resumed model before training (e.g. attaching chapter 6's GPU fast path); what it returns is
+    recorded in the segment's entry of `segments.jsonl` (and so in `provenance.json`).
     """
     with RunSession(run_root, config, max_runtime_s=max_runtime_s) as session:
         return _train(session, config, budget, budget_name, seed, make_model, algo_class, env, eval_env,
-                      device, progress, extras)  # fmt: skip
+                      device, progress, extras, prepare_model)  # fmt: skip
 
 
 def _train(
@@ -74,6 +77,7 @@ def _train(
     device: str,
     progress: bool,
     extras: CheckpointExtras | None,
+    prepare_model: Callable[[BaseAlgorithm], dict[str, Any] | None] | None = None,
 ) -> BaseAlgorithm:
     run = session.run.make()
     chash = session.config_hash
@@ -110,7 +114,8 @@ def _train(
         resumed_from: int | None = int(state["step"])
     else:
         model, resumed_from = make_model(env), None
-    session.begin_segment(resumed_from or 0)
+    prepared = prepare_model(model) if prepare_model is not None else None
+    session.begin_segment(resumed_from or 0, **({"prepared": prepared} if prepared else {}))
 
     if model.verbose == 0 and model.tensorboard_log is None:  # nothing for SB3 to write: no temp folder
         model.set_logger(quiet_sb3_logger())

@@ -56,7 +56,9 @@ rule ch3_train:
     resources:
         mem_mb=lambda wc: train_mem_mb(CH3_BUDGET.for_task(wc.world), obs_dim=24),
         runtime=lambda wc: train_job_runtime(CH3, CH3_BUDGET.for_task(wc.world), wc.method.partition("@")[0]),
-        gpu=CH3.train_gpus,
+        gpu=train_gpu(CH3),
+        gres=train_gres(CH3),
+        gpu_slots=train_gpu_slots(CH3),
     shell:
         "{PY} -m chapters.ch3_mpc_guidance.train --method '{wildcards.method}' --world {wildcards.world}"
         " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {CH3_WORKFLOW_CONFIG}"

@@ -85,7 +85,9 @@ rule ch4_train:
     resources:
         mem_mb=lambda wc: train_mem_mb(CH4_BUDGET, obs_dim=3 * 52),
         runtime=lambda wc: train_job_runtime(CH4, CH4_BUDGET, wc.method),
-        gpu=CH4.train_gpus,
+        gpu=train_gpu(CH4),
+        gres=train_gres(CH4),
+        gpu_slots=train_gpu_slots(CH4),
     shell:
         "{PY} -m chapters.ch4_formation.train --method {wildcards.method} --stage {wildcards.stage}"
         " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {CH4_WORKFLOW_CONFIG}"

@@ -48,7 +48,9 @@ rule ch5_train:
     resources:
         mem_mb=lambda wc: train_mem_mb(CH5_BUDGET, obs_dim=64),
         runtime=lambda wc: train_job_runtime(CH5, CH5_BUDGET, wc.method),
-        gpu=CH5.train_gpus,
+        gpu=train_gpu(CH5),
+        gres=train_gres(CH5),
+        gpu_slots=train_gpu_slots(CH5),
     shell:
         "{PY} -m chapters.ch5_shield.train --method {wildcards.method} --env {wildcards.env}"
         " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {CH5_WORKFLOW_CONFIG}"

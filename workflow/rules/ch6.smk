@@ -68,7 +68,9 @@ rule ch6_train:
     resources:
         mem_mb=lambda wc: train_mem_mb(CH6_BUDGET.for_task(wc.task)),
         runtime=lambda wc: train_job_runtime(CH6, CH6_BUDGET.for_task(wc.task), parse_run_name(wc.method).method),
-        gpu=CH6.train_gpus,
+        gpu=train_gpu(CH6),
+        gres=train_gres(CH6),
+        gpu_slots=train_gpu_slots(CH6),
     shell:
         "{PY} -m chapters.ch6_regulator.train {params.args} --task {wildcards.task}"
         " --seed {wildcards.seed} --budget {wildcards.budget} --budget-file {CH6_WORKFLOW_CONFIG}"

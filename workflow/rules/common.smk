@@ -59,6 +59,39 @@ def train_retries(chapter_wf, budgets, methods):
     return WF.segments_needed(worst) - 1
 
 
+# -- several training runs on one GPU (issue 17) -------------------------------------------------------
+# Active only for chapters whose training jobs use a GPU (train_gpus > 0; the runs then train on CUDA, where
+# SAC-Reg's fast path is on). Each such job takes one `gpu_slots`; Snakemake cannot share a fractional `gpu`.
+#   local: snakemake ... --resources gpu_slots=<GPUs x runs_per_gpu>   (e.g. 4 runs on one GPU: gpu_slots=4)
+#   SLURM, runs_per_gpu 1: `gpu=train_gpus` per job (the plugin's --gpus), one whole GPU each.
+#   SLURM, runs_per_gpu > 1: `gres=shard:1` per job and no `gpu` (the two are exclusive in the plugin); needs
+#     GRES sharding on the cluster (gres.conf `Name=shard Count=<runs_per_gpu>` per GPU, SLURM >= 22.05).
+#     Without shards, keep runs_per_gpu 1 (or use MPS with `--set-resources <rule>:gres=mps:<100/runs>`).
+def _gpu_check(chapter_wf):
+    if chapter_wf.train_gpus > 1 and WF.runs_per_gpu > 1:
+        raise ValueError(
+            f"runs_per_gpu={WF.runs_per_gpu} needs train_gpus 0 or 1 (got {chapter_wf.train_gpus}):"
+            " several runs share one GPU, a run never spans several"
+        )
+    return chapter_wf.train_gpus
+
+
+def train_gpu_slots(chapter_wf):
+    """`gpu_slots` of one training job: 1 when the chapter trains on GPUs, else 0 (no GPU, no slot)."""
+    return 1 if _gpu_check(chapter_wf) > 0 else 0
+
+
+def train_gpu(chapter_wf):
+    """`gpu` of one training job (SLURM --gpus): whole GPUs when runs do not share one, else 0 (shards)."""
+    gpus = _gpu_check(chapter_wf)
+    return gpus if WF.runs_per_gpu == 1 else 0
+
+
+def train_gres(chapter_wf):
+    """`gres` of one training job: one GPU shard when runs share GPUs, else '' (no --gres flag)."""
+    return "shard:1" if _gpu_check(chapter_wf) > 0 and WF.runs_per_gpu > 1 else ""
+
+
 def train_mem_mb(budget, obs_dim=400):
     """Replay buffer (obs and next obs, float32) plus 3 GB for the process."""
     return 3000 + int(min(budget.buffer_size or 1_000_000, budget.total_timesteps) * obs_dim * 8 / 1e6)

@@ -1,0 +1,517 @@
+"""SAC-Reg's GPU fast path (issue 17): device replay buffer, one tensor function per gradient step.
+
+`enable_fast_path(model)` attaches a `FastSACRegTrainer` to an existing `SACReg` without changing its
+class: `train`, `_store_transition`, `_sample_action` and `log_quantities` are replaced on the instance.
+One gradient step of Algorithm 1 (temperature, reward critic Eq. 6.5, actor Eq. 6.6, cost critics
+Eq. 6.7, regulator Eq. 6.8, target lerp), the batch sampling included, is one function of device tensors:
+gradients by `torch.autograd.grad`, Adam as tensor ops with a device-side step count, losses summed into
+a device accumulator that `log_quantities()` reads back (once per CSV row). On CUDA that function is
+compiled with `torch.compile` and the whole step, backward passes included, is captured once with
+`torch.cuda.graph` and replayed; on CPU it runs uncompiled (the equivalence test runs it that way).
+
+The SB3 `CostReplayBuffer` keeps receiving every transition (the device buffer mirrors it), and the
+torch optimisers receive the fast path's Adam state before every `get_parameters()`, so `save`, `load`,
+`predict`, `save_replay_buffer` and resume behave as on the eager path.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch as th
+import torch.nn.functional as F
+
+from chapters.ch6_regulator.regulated import LOG_KEYS, UPDATE_ORDERS
+from chapters.ch6_regulator.regulator import regulator_loss
+from chapters.ch6_regulator.sac_reg import SACReg
+from chapters.common.device_buffer import DeviceReplayBuffer, check_supported
+
+FAST_CHOICES = ("auto", True, False)
+#: Keys the gradient step accumulates on the device (the acting keys rho_* / c_hat_mean stay eager).
+STEP_KEYS = (
+    "ent_coef",
+    "critic_loss",
+    "actor_loss",
+    "cost_critic_loss",
+    "regulator_loss",
+    "cost_clip_fraction",
+)
+#: Instance attributes `attach()` sets on the model; none of them is saved with it.
+PATCHED = ("train", "_store_transition", "_sample_action", "log_quantities", "get_parameters",
+           "set_parameters", "load_replay_buffer", "_excluded_save_params", "fast_path")  # fmt: skip
+WARMUP_STEPS = 3  # eager (compiled) steps on a side stream before a CUDA graph is captured
+
+
+class TensorAdam:
+    """Adam / AdamW as device tensor ops (no host sync), mirroring one `torch.optim` optimiser.
+
+    Same update as `torch.optim.Adam` (Kingma & Ba): m <- lerp(m, g, 1-b1), v <- b2 v + (1-b2) g^2,
+    p <- p - lr / (1-b1^t) * m / (sqrt(v) / sqrt(1-b2^t) + eps).
+    """
+
+    SUPPORTED: tuple[type[th.optim.Optimizer], ...] = (th.optim.Adam, th.optim.AdamW)
+
+    def __init__(self, optimizer: th.optim.Optimizer, device: th.device) -> None:
+        if type(optimizer) not in self.SUPPORTED:
+            valid = ", ".join(c.__name__ for c in self.SUPPORTED)
+            raise ValueError(
+                f"fast path: optimizer {type(optimizer).__name__} is not supported (valid: {valid})"
+            )
+        if len(optimizer.param_groups) != 1:
+            raise ValueError("fast path: optimizers with several param groups are not supported (valid: 1)")
+        group = optimizer.param_groups[0]
+        for key in ("amsgrad", "maximize"):
+            if group.get(key):
+                raise ValueError(f"fast path: Adam option {key}=True is not supported (valid: False)")
+        self.optimizer, self.device = optimizer, device
+        self.params: list[th.Tensor] = list(group["params"])
+        self.beta1, self.beta2 = (float(b) for b in group["betas"])
+        self.eps, self.weight_decay = float(group["eps"]), float(group["weight_decay"])
+        self.decoupled = isinstance(optimizer, th.optim.AdamW)
+        self.lr = th.zeros((), device=device)
+        self.step_t = th.zeros((), device=device)
+        self.exp_avg = [th.zeros_like(p) for p in self.params]
+        self.exp_avg_sq = [th.zeros_like(p) for p in self.params]
+        self._lr_value = float("nan")
+        self.load_from_optimizer()
+
+    def set_lr(self, value: float) -> None:
+        """Copy a new learning rate to the device (only when it changed: no kernel per step)."""
+        if value != self._lr_value:
+            self.lr.fill_(value)
+            self._lr_value = value
+
+    def load_from_optimizer(self) -> None:
+        """Copy the torch optimiser's state into this one, in place."""
+        self.set_lr(float(self.optimizer.param_groups[0]["lr"]))
+        states = [self.optimizer.state.get(p, {}) for p in self.params]
+        steps = {float(s["step"]) for s in states if "step" in s}
+        if len(steps) > 1 or (steps and any("step" not in s for s in states)):
+            raise ValueError("fast path: optimizer parameters are at different steps")
+        self.step_t.fill_(steps.pop() if steps else 0.0)
+        for state, m, v in zip(states, self.exp_avg, self.exp_avg_sq, strict=True):
+            m.copy_(state["exp_avg"]) if "exp_avg" in state else m.zero_()
+            v.copy_(state["exp_avg_sq"]) if "exp_avg_sq" in state else v.zero_()
+
+    def store_to_optimizer(self) -> None:
+        """Write this state back into the torch optimiser (as its own `step()` would have left it)."""
+        group = self.optimizer.param_groups[0]
+        step = float(self.step_t)
+        if step == 0:
+            return
+        on_device = bool(group.get("fused") or group.get("capturable"))
+        for p, m, v in zip(self.params, self.exp_avg, self.exp_avg_sq, strict=True):
+            step_t = th.tensor(step, dtype=th.float32, device=p.device if on_device else "cpu")
+            self.optimizer.state[p] = {"step": step_t, "exp_avg": m.clone(), "exp_avg_sq": v.clone()}
+
+    @th.no_grad()
+    def step(self, grads: list[th.Tensor] | tuple[th.Tensor, ...]) -> None:
+        """One Adam step with `grads` (one per parameter, in order)."""
+        grads = list(grads)
+        self.step_t.add_(1)
+        t = self.step_t.double()  # bias corrections in float64, as torch's (host-side) Adam computes them
+        bc1 = (1 - th.pow(self.beta1, t)).float()
+        bc2_sqrt = th.sqrt(1 - th.pow(self.beta2, t)).float()
+        if self.weight_decay and self.decoupled:
+            th._foreach_mul_(self.params, 1 - self.lr * self.weight_decay)
+        elif self.weight_decay:
+            grads = th._foreach_add(grads, self.params, alpha=self.weight_decay)
+        th._foreach_lerp_(self.exp_avg, grads, 1 - self.beta1)
+        th._foreach_mul_(self.exp_avg_sq, self.beta2)
+        th._foreach_addcmul_(self.exp_avg_sq, grads, grads, value=1 - self.beta2)
+        denom = th._foreach_sqrt(self.exp_avg_sq)
+        th._foreach_div_(denom, bc2_sqrt)
+        th._foreach_add_(denom, self.eps)
+        update = th._foreach_div(self.exp_avg, denom)
+        th._foreach_mul_(update, self.lr / bc1)
+        th._foreach_sub_(self.params, update)
+
+
+def actor_sample(actor: Any, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+    """(a, log pi(a|s)) of SB3's squashed Gaussian, shape (batch, d) and (batch, 1), without building a
+    `torch.distributions.Normal` (its argument validation syncs with the host)."""
+    mean, log_std, _ = actor.get_action_dist_params(obs)
+    std = th.ones_like(mean) * log_std.exp()
+    gauss = mean + th.empty_like(mean).normal_() * std
+    action = th.tanh(gauss)
+    log_prob = -((gauss - mean) ** 2) / (2 * std**2) - std.log() - math.log(math.sqrt(2 * math.pi))
+    log_prob = log_prob.sum(dim=1) - th.log(1 - action**2 + 1e-6).sum(dim=1)
+    return action, log_prob.reshape(-1, 1)
+
+
+class FastSACRegTrainer:
+    """Algorithm 1's gradient step for one `SACReg` model as a device tensor function (see module doc).
+
+    `compile` (default: on iff CUDA) wraps the step in `torch.compile(mode=compile_mode, backend=backend)`;
+    with `one_graph` (default) dynamo also traces the `torch.autograd.grad` calls (`trace_autograd_ops`),
+    so the whole step is one graph (`fullgraph=True`); should that fail to compile, the step is compiled
+    again with a graph break at each `autograd.grad` (a warning says so). `cuda_graph` (default: on iff
+    CUDA) captures the step with `torch.cuda.graph` after `WARMUP_STEPS` real steps and replays it.
+    """
+
+    def __init__(
+        self,
+        model: SACReg,
+        compile: bool | None = None,
+        cuda_graph: bool | None = None,
+        compile_mode: str | None = None,
+        backend: str = "inductor",
+        one_graph: bool = True,
+    ) -> None:
+        check_model(model)
+        cuda = model.device.type == "cuda"
+        self.model, self.device = model, model.device
+        self.compile = cuda if compile is None else compile
+        self.cuda_graph = cuda if cuda_graph is None else cuda_graph
+        if self.cuda_graph and not cuda:
+            raise ValueError(
+                f"fast path: cuda_graph=True needs a CUDA device, the model is on {model.device}"
+            )
+        if self.cuda_graph and compile_mode in ("reduce-overhead", "max-autotune"):
+            raise ValueError(
+                f"fast path: compile_mode '{compile_mode}' makes its own CUDA graphs; use it with cuda_graph="
+                "False (valid with cuda_graph=True: None, 'default', 'max-autotune-no-cudagraphs')"
+            )
+        policy = model.policy
+        self.opt = {
+            "actor": TensorAdam(model.actor.optimizer, self.device),
+            "critic": TensorAdam(model.critic.optimizer, self.device),
+            "cost": TensorAdam(policy.cost_critic.optimizer, self.device),
+            "regulator": TensorAdam(policy.regulator.optimizer, self.device),
+        }
+        if model.ent_coef_optimizer is not None:
+            self.opt["ent"] = TensorAdam(model.ent_coef_optimizer, self.device)
+        self.targets = [
+            (list(model.critic.parameters()), list(model.critic_target.parameters())),
+            (list(policy.cost_critic.parameters()), list(policy.cost_critic_target.parameters())),
+        ]
+        self.buffer = DeviceReplayBuffer.from_sb3(model.replay_buffer, self.device)
+        self.acc = th.zeros(len(STEP_KEYS), dtype=th.float64, device=self.device)
+        self.count = th.zeros((), dtype=th.float64, device=self.device)
+        if self.compile:  # aten's RNG ops (as eager) inside compiled code: known to replay in a CUDA graph
+            import torch._inductor.config as inductor_config
+
+            inductor_config.fallback_random = True
+        self.compile_mode, self.backend = compile_mode, backend
+        self.one_graph = bool(one_graph and self.compile)
+        self._fn: Callable[[bool, int], None] = self._compiled() if self.compile else self.sample_and_step
+        self._first_call_done = False
+        self._graphs: dict[tuple[bool, int], th.cuda.CUDAGraph] = {}
+        self._warm: dict[tuple[bool, int], int] = {}
+
+    # -- the tensor function --------------------------------------------------------------------
+    def sample_and_step(self, update_targets: bool, batch_size: int) -> None:
+        """Sample a batch on the device and run one gradient step on it (the compiled/captured unit)."""
+        self.gradient_step(self.buffer.sample(batch_size), update_targets)
+
+    def gradient_step(self, batch: Any, update_targets: bool = True) -> None:
+        """Algorithm 1, lines 8-12, on `batch` (any object with `CostReplayBufferSamples`' fields)."""
+        m, policy = self.model, self.model.policy
+        actions_pi, log_prob = actor_sample(m.actor, batch.observations)
+        if "ent" in self.opt:  # SAC's temperature step; the coefficient used is the one before it
+            ent_coef = th.exp(m.log_ent_coef.detach())
+            grad = -(log_prob.detach() + m.target_entropy).mean().reshape(1)
+            self.opt["ent"].step([grad])
+        else:
+            ent_coef = m.ent_coef_tensor
+        out: dict[str, th.Tensor] = {"ent_coef": ent_coef.reshape(())}
+        cache: dict[str, th.Tensor] = {}
+
+        def next_step() -> tuple[th.Tensor, th.Tensor]:
+            if not cache:  # a' ~ pi(s') and rho' * a', computed once, when first needed (as the eager path)
+                with th.no_grad():
+                    a_next, logp_next = actor_sample(m.actor, batch.next_observations)
+                    cache["scaled"] = a_next * policy.scale(batch.next_observations, a_next)
+                    cache["logp"] = logp_next
+            return cache["scaled"], cache["logp"]
+
+        def critic() -> None:  # Eq. (6.5)
+            scaled, logp = next_step()
+            with th.no_grad():
+                next_q = th.cat(m.critic_target(batch.next_observations, scaled), dim=1)
+                next_q = next_q.min(dim=1, keepdim=True)[0] - ent_coef * logp
+                target = m.reward_scale * batch.rewards + (1 - batch.dones) * m.gamma * next_q
+            loss = 0.5 * sum(F.mse_loss(q, target) for q in m.critic(batch.observations, batch.actions))
+            self._minimise("critic", loss, out, "critic_loss")
+
+        def actor() -> None:  # Eq. (6.6): gradients reach pi through rho * a, never through rho
+            with th.no_grad():
+                rho = policy.scale(batch.observations, actions_pi.detach())
+            q_pi = th.cat(m.critic(batch.observations, actions_pi * rho), dim=1).min(dim=1, keepdim=True)[0]
+            self._minimise("actor", (ent_coef * log_prob - q_pi).mean(), out, "actor_loss")
+
+        def cost() -> None:  # Eq. (6.7) on the executed action
+            with th.no_grad():
+                next_cost = policy.cost_estimate(
+                    batch.next_observations, next_step()[0], m.target_agg, "target"
+                )
+                target = batch.costs + (1 - batch.dones) * m.cost_gamma * next_cost
+            loss = sum(F.mse_loss(c, target) for c in policy.cost_critic(batch.observations, batch.actions))
+            self._minimise("cost", loss, out, "cost_critic_loss")
+
+        def regulator() -> None:  # Eq. (6.8): only the regulator steps
+            actions = actions_pi.detach()
+            rho = policy.scale(batch.observations, actions)
+            value = th.cat(policy.cost_critic(batch.observations, actions * rho), dim=1).max(
+                dim=1, keepdim=True
+            )[0]
+            if m.cost_clip is not None:
+                out["cost_clip_fraction"] = ((value < 0) | (value > m.cost_clip)).float().mean()
+            loss = regulator_loss(policy.clip_cost(value), rho, m.beta, m.lam)
+            self._minimise("regulator", loss, out, "regulator_loss")
+
+        steps = {"critic": critic, "actor": actor, "cost": cost, "regulator": regulator}
+        for name in UPDATE_ORDERS[m.update_order]:
+            steps[name]()
+        if update_targets:
+            with th.no_grad():
+                for params, targets in self.targets:
+                    th._foreach_lerp_(targets, params, m.tau)
+        zero = th.zeros((), device=self.device)
+        values = th.stack([out.get(k, zero).detach().double() for k in STEP_KEYS])
+        self.acc.add_(values)
+        self.count.add_(1)
+
+    def _minimise(self, name: str, loss: th.Tensor, out: dict[str, th.Tensor], key: str) -> None:
+        opt = self.opt[name]
+        opt.step(th.autograd.grad(loss, opt.params))
+        out[key] = loss.detach()
+
+    # -- driving it -----------------------------------------------------------------------------
+    def _compiled(self) -> Callable[[bool, int], None]:
+        kwargs = {"mode": self.compile_mode, "backend": self.backend}
+        if not self.one_graph:
+            return th.compile(self.sample_and_step, **kwargs)
+        compiled = th.compile(self.sample_and_step, fullgraph=True, **kwargs)
+        import torch._dynamo  # noqa: F401  (for its config)
+
+        def call(update_targets: bool, batch_size: int) -> None:
+            with th._dynamo.config.patch(trace_autograd_ops=True):
+                compiled(update_targets, batch_size)
+
+        return call
+
+    def _call(self, update_targets: bool, batch_size: int) -> None:
+        """The step function; the first call falls back to graph breaks if one graph does not compile
+        (compilation runs on fake tensors, so a failed attempt changed nothing)."""
+        if self._first_call_done or not self.one_graph:
+            self._fn(update_targets, batch_size)
+            self._first_call_done = True
+            return
+        try:
+            self._fn(update_targets, batch_size)
+        except Exception as exc:  # any compiler error: use the graph-break variant
+            warnings.warn(f"fast path: one-graph compile failed ({type(exc).__name__}: {exc}); "
+                          "compiling with graph breaks at autograd.grad", stacklevel=2)  # fmt: skip
+            self.one_graph = False
+            self._fn = self._compiled()
+            self._fn(update_targets, batch_size)
+        self._first_call_done = True
+
+    def run_step(self, update_targets: bool, batch_size: int) -> None:
+        """One gradient step: eager/compiled call, or (CUDA graph) warm-up, capture once, then replay."""
+        if not self.cuda_graph:
+            self._call(update_targets, batch_size)
+            return
+        key = (update_targets, batch_size)
+        graph = self._graphs.get(key)
+        if graph is None and self._warm.get(key, 0) < WARMUP_STEPS:
+            side = th.cuda.Stream()
+            side.wait_stream(th.cuda.current_stream())
+            with th.cuda.stream(side):
+                self._call(update_targets, batch_size)
+            th.cuda.current_stream().wait_stream(side)
+            self._warm[key] = self._warm.get(key, 0) + 1
+            return
+        if graph is None:
+            graph = th.cuda.CUDAGraph()
+            try:  # capturing records the step without running it: a failure changed no state
+                with th.cuda.graph(graph):
+                    self._fn(update_targets, batch_size)
+            except Exception as exc:  # e.g. an op that syncs with the host: go on without a graph
+                warnings.warn(f"fast path: CUDA graph capture failed ({type(exc).__name__}: {exc}); "
+                              "running the compiled step without a graph", stacklevel=2)  # fmt: skip
+                th.cuda.synchronize()
+                self.cuda_graph = False
+                self._call(update_targets, batch_size)
+                return
+            self._graphs[key] = graph
+        graph.replay()
+
+    def describe(self) -> str:
+        """What the step runs as, e.g. 'compiled (one graph) + CUDA graph' (after the first steps)."""
+        if not self.compile:
+            kind = "uncompiled"
+        else:
+            kind = f"compiled ({'one graph' if self.one_graph else 'graph breaks'}, mode {self.compile_mode})"
+        return kind + (" + CUDA graph" if self.cuda_graph else "")
+
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        """Replacement for `SACReg.train`: same learning-rate schedule, target interval and counters."""
+        m = self.model
+        m.policy.set_training_mode(True)
+        scheduled = [m.actor.optimizer, m.critic.optimizer]
+        if m.ent_coef_optimizer is not None:
+            scheduled.append(m.ent_coef_optimizer)
+        m._update_learning_rate(scheduled)
+        for opt in self.opt.values():
+            opt.set_lr(float(opt.optimizer.param_groups[0]["lr"]))
+        for gradient_step in range(gradient_steps):
+            self.run_step(gradient_step % m.target_update_interval == 0, batch_size)
+        m._n_updates += gradient_steps
+        m.logger.record("train/n_updates", m._n_updates, exclude="tensorboard")
+
+    def flush_stats(self) -> None:
+        """Read the accumulated step quantities back (one host sync) into the model's `LossStats`."""
+        count = float(self.count)
+        if count == 0:
+            return
+        means = (self.acc / count).tolist()
+        for key, value in zip(STEP_KEYS, means, strict=True):
+            if key != "cost_clip_fraction" or self.model.cost_clip is not None:
+                self.model._stats.add(key, value)
+        self.acc.zero_()
+        self.count.zero_()
+
+    def store_to_model(self) -> None:
+        """Write the Adam state back into the model's torch optimisers (before saving them)."""
+        for opt in self.opt.values():
+            opt.store_to_optimizer()
+
+    def load_from_model(self) -> None:
+        """Re-read the torch optimisers' state (after `set_parameters`)."""
+        for opt in self.opt.values():
+            opt.load_from_optimizer()
+
+    def sample_action(
+        self, learning_starts: int, action_noise: Any = None, n_envs: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """`RegulatedAlgorithm._sample_action` with one device round trip (Eq. 6.4: execute rho * a)."""
+        m = self.model
+        if action_noise is not None:  # noise is added in numpy between the two halves: eager path
+            return type(m)._sample_action(m, learning_starts, action_noise, n_envs)
+        policy = m.policy
+        obs, _ = policy.obs_to_tensor(m._last_obs)
+        with th.no_grad():
+            if m.num_timesteps < learning_starts:
+                raw_np = policy.scale_action(np.array([m.action_space.sample() for _ in range(n_envs)]))
+                raw = th.as_tensor(raw_np, dtype=th.float32, device=self.device)
+            else:
+                raw = actor_sample(m.actor, obs)[0]
+            rho, c_hat = policy.scale_with_cost(obs, raw)
+            executed = raw * rho
+            packed = th.cat([executed.flatten(), rho.mean()[None], rho.min()[None], c_hat.mean()[None]])
+        values = packed.cpu().numpy()
+        executed_np = values[:-3].reshape(executed.shape)
+        m._stats.add("rho_mean", float(values[-3]))
+        m._stats.add("rho_min", float(values[-2]))
+        m._stats.add("c_hat_mean", float(values[-1]))
+        return policy.unscale_action(executed_np), executed_np
+
+
+def check_model(model: Any) -> None:
+    """Raise a clear error for a model or option the fast path does not implement."""
+    if not isinstance(model, SACReg):
+        raise ValueError(f"fast path: algorithm {type(model).__name__} is not supported (valid: SACReg)")
+    if model.update_order not in UPDATE_ORDERS:
+        raise ValueError(
+            f"fast path: update_order '{model.update_order}' (valid: {', '.join(UPDATE_ORDERS)})"
+        )
+    if model.use_sde:
+        raise ValueError("fast path: use_sde=True is not supported (valid: False)")
+    if model._vec_normalize_env is not None:
+        raise ValueError("fast path: a VecNormalize env is not supported (valid: an unnormalised env)")
+    if model.batch_norm_stats:
+        raise ValueError("fast path: batch-norm statistics in the critic are not supported (valid: none)")
+    check_supported(model.replay_buffer)
+
+
+def attach(model: SACReg, **options: Any) -> FastSACRegTrainer:
+    """Build the trainer and route the model's training, storing, acting and logging through it."""
+    trainer = FastSACRegTrainer(model, **options)
+    cls = type(model)
+
+    def store_transition(replay_buffer: Any, *args: Any) -> None:
+        cls._store_transition(model, replay_buffer, *args)
+        trainer.buffer.store_last(replay_buffer)
+
+    def log_quantities() -> dict[str, float]:
+        trainer.flush_stats()
+        return cls.log_quantities(model)
+
+    def get_parameters() -> dict[str, dict]:
+        trainer.store_to_model()
+        return cls.get_parameters(model)
+
+    def set_parameters(*args: Any, **kwargs: Any) -> None:
+        cls.set_parameters(model, *args, **kwargs)
+        trainer.load_from_model()
+
+    def load_replay_buffer(*args: Any, **kwargs: Any) -> None:
+        cls.load_replay_buffer(model, *args, **kwargs)
+        trainer.buffer.load_sb3(model.replay_buffer)
+
+    def excluded_save_params() -> list[str]:
+        return [*cls._excluded_save_params(model), *PATCHED]
+
+    patches = {
+        "train": trainer.train,
+        "_store_transition": store_transition,
+        "_sample_action": trainer.sample_action,
+        "log_quantities": log_quantities,
+        "get_parameters": get_parameters,
+        "set_parameters": set_parameters,
+        "load_replay_buffer": load_replay_buffer,
+        "_excluded_save_params": excluded_save_params,
+        "fast_path": trainer,
+    }
+    assert set(patches) == set(PATCHED)
+    model.__dict__.update(patches)
+    return trainer
+
+
+def detach(model: SACReg) -> None:
+    """Write the fast path's state back and restore the eager methods."""
+    trainer: FastSACRegTrainer | None = model.__dict__.get("fast_path")
+    if trainer is None:
+        return
+    trainer.flush_stats()
+    trainer.store_to_model()
+    for name in PATCHED:
+        model.__dict__.pop(name, None)
+
+
+def enable_fast_path(model: Any, fast: bool | str = "auto", **options: Any) -> FastSACRegTrainer | None:
+    """Attach the fast path when `fast` is True, or 'auto' and the model is on CUDA; None when off.
+
+    `fast=True` on an unsupported algorithm or option raises; 'auto' then stays on the eager path.
+    """
+    if fast not in FAST_CHOICES or not isinstance(fast, (bool, str)):
+        raise ValueError(f"unknown fast '{fast}' (valid: auto, true, false)")
+    if fast == "auto":
+        if getattr(getattr(model, "device", None), "type", None) != "cuda":
+            return None
+        try:
+            check_model(model)
+        except ValueError:
+            return None
+    elif fast is False:
+        return None
+    if "fast_path" in model.__dict__:
+        return model.__dict__["fast_path"]
+    return attach(model, **options)
+
+
+__all__ = [
+    "LOG_KEYS",
+    "FastSACRegTrainer",
+    "TensorAdam",
+    "actor_sample",
+    "attach",
+    "detach",
+    "enable_fast_path",
+]
