@@ -170,11 +170,11 @@ def test_simmer_runs_plain_ppo_with_the_reference_options() -> None:
 @pytest.mark.parametrize(
     ("kw", "match"),
     [
-        ({"init": "xavier"}, "init='xavier'.*orthogonal, kaiming_uniform"),
+        ({"init": "xavier"}, "init 'xavier'.*kaiming_uniform, orthogonal"),
         ({"lr_decay": "cosine"}, "lr_decay.*constant, linear"),
-        ({"kl_stop": "never"}, "kl_stop.*sb3, spinup, omnisafe"),
-        ({"adv_norm": "batch"}, "adv_norm.*minibatch, rollout, none"),
-        ({"cost_adv_norm": "scale"}, "cost_adv_norm.*center, standardize, none"),
+        ({"kl_stop": "never"}, "kl_stop.*omnisafe, sb3, spinup"),
+        ({"adv_norm": "batch"}, "adv_norm.*minibatch, none, rollout"),
+        ({"cost_adv_norm": "scale"}, "cost_adv_norm.*center, none, standardize"),
         ({"critic_lr": 1e-3}, "critic_lr needs separate_optimizers"),
         ({"critic_iters": 80}, "critic_iters needs separate_optimizers"),
         ({"separate_optimizers": True, "vf_coef": 0.5}, "vf_coef"),

@@ -11,7 +11,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from chapters.ch6_regulator.baselines.options import check_option
+from chapters.common.config import check_choice
 
 INITS = ("orthogonal", "kaiming_uniform")
 
@@ -52,7 +52,7 @@ class CostActorCriticPolicy(ActorCriticPolicy):
         separate_optimizers: bool = False,
         **kwargs: Any,
     ) -> None:
-        check_option("init", init, INITS)
+        check_choice(init, INITS, "init")
         self.reachability, self.cost_critic = reachability, cost_critic
         self.init, self.separate_optimizers = init, separate_optimizers
         if init == "kaiming_uniform":

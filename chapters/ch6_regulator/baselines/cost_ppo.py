@@ -25,7 +25,7 @@ from stable_baselines3.common.utils import ConstantSchedule, LinearSchedule
 from chapters.ch6_regulator.baselines.cost_policy import INITS, CostActorCriticPolicy
 from chapters.ch6_regulator.baselines.cost_rollout_buffer import CostRolloutBuffer, CostRolloutSamples
 from chapters.ch6_regulator.baselines.obs_norm import OMNISAFE_OBS_NORM, RunningNormExtractor
-from chapters.ch6_regulator.baselines.options import check_option
+from chapters.common.config import check_choice
 from chapters.common.episode_costs import EpisodeCostTracker
 from chapters.common.gae import gae
 from chapters.common.loss_stats import LossStats
@@ -126,18 +126,18 @@ class CostPPO(PPO):
     @staticmethod
     def _check_options(opts: dict[str, Any], kwargs: dict[str, Any]) -> None:
         """Reject values and combinations that cannot take effect, naming the key."""
-        check_option("lr_decay", opts["lr_decay"], LR_DECAYS)
-        check_option("init", opts["init"], INITS)
-        check_option("cost_adv_norm", opts["cost_adv_norm"], COST_ADV_NORMS)
-        check_option("kl_stop", opts["kl_stop"], KL_STOPS)
+        check_choice(opts["lr_decay"], LR_DECAYS, "lr_decay")
+        check_choice(opts["init"], INITS, "init")
+        check_choice(opts["cost_adv_norm"], COST_ADV_NORMS, "cost_adv_norm")
+        check_choice(opts["kl_stop"], KL_STOPS, "kl_stop")
         if opts["adv_norm"] is not None:
-            check_option("adv_norm", opts["adv_norm"], ADV_NORMS)
+            check_choice(opts["adv_norm"], ADV_NORMS, "adv_norm")
             if "normalize_advantage" in kwargs:
                 raise ValueError(
                     "set adv_norm or normalize_advantage, not both (adv_norm: minibatch, rollout, none)"
                 )
         if opts["critic_lr_decay"] is not None:
-            check_option("critic_lr_decay", opts["critic_lr_decay"], LR_DECAYS)
+            check_choice(opts["critic_lr_decay"], LR_DECAYS, "critic_lr_decay")
         if opts["lr_decay"] == "linear" and callable(kwargs.get("learning_rate")):
             raise ValueError("lr_decay='linear' needs a float learning_rate (or lr_decay='constant')")
         if not opts["separate_optimizers"]:
@@ -364,5 +364,4 @@ __all__ = [
     "CostPPO",
     "CostRolloutBuffer",
     "CostRolloutSamples",
-    "check_option",
 ]

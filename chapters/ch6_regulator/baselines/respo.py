@@ -20,7 +20,7 @@ import torch.nn.functional as F
 
 from chapters.ch6_regulator.baselines.cost_ppo import LR_DECAYS, CostPPO
 from chapters.ch6_regulator.baselines.cost_rollout_buffer import CostRolloutSamples
-from chapters.ch6_regulator.baselines.options import check_option
+from chapters.common.config import check_choice
 
 
 def reachability_targets(
@@ -65,7 +65,7 @@ class RESPO(CostPPO):
         reach_lr: float | None = None,
         **kwargs: Any,
     ) -> None:
-        check_option("lambda_lr_decay", lambda_lr_decay, LR_DECAYS)
+        check_choice(lambda_lr_decay, LR_DECAYS, "lambda_lr_decay")
         if reach_lr is not None and not kwargs.get("separate_optimizers", False):
             raise ValueError("reach_lr needs separate_optimizers=True (valid with False: None)")
         self.reach_gamma, self.cost_limit = reach_gamma, cost_limit
