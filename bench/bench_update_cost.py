@@ -1,12 +1,20 @@
 """Benchmark: the cost of one training update of every chapter-6 method, against plain SB3, in one run.
 
-    python bench/bench_update_cost.py [--task Ant] [--repeats 3] [--out bench_update_cost.json]
+    python bench/bench_update_cost.py [--task Ant] [--repeats 5] [--savings both] [--out cost.json]
 
-Off-policy methods (SAC-Reg, TD3-Reg, SEditor, SAC-Lag/PID) are timed per gradient step (batch 256, a
-buffer filled with random transitions) against SB3 SAC; on-policy methods (PPO-PID, SIMMER, RESPO, SRCPO)
-per update of one 2,048-step rollout against SB3 PPO with PPO-PID's settings. Each method's own
-config (`configs/ch6.yaml`) is used, except rollouts fixed at 2,048 steps so updates are comparable.
-Only `train()` is timed, never env stepping. One torch thread.
+Off-policy methods (SAC-Reg, TD3-Reg, SEditor, SAC-Lag/PID, SAC/TD3) are timed per gradient step (batch
+256, a buffer filled with random transitions) against SB3's own SAC; on-policy methods (PPO-PID, SIMMER,
+RESPO, SRCPO) per update of one 2,048-step rollout against SB3 PPO with PPO-PID's settings. Each
+method's own config (`configs/ch6.yaml`) is used, except rollouts fixed at 2,048 steps so updates are
+comparable. Only `train()` is timed, never env stepping. One torch thread.
+
+--savings on/off/both: the exact CPU savings of issue 17 (`chapters/common/exact_speedups.py`) on,
+off, or both side by side (`sac` is ExactSAC, `td3 (savings on)` ExactTD3: SB3's SAC/TD3 with them).
+The off-policy timings are interleaved (round r times every model once, ABAB...), so load from other
+processes hits all methods alike; each row is the median over rounds. The FLOPs of one step are
+counted from the matmul/conv shapes (torch's FlopCounterMode, forward and backward) and shown as a
+fraction of this CPU's single-thread fp32 matmul peak (one large matmul). Wall and thread CPU time are
+both reported; on a shared machine the CPU-time ratios are the ones to compare.
 """
 
 from __future__ import annotations
@@ -18,18 +26,21 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from stable_baselines3 import PPO, SAC
+from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from torch.utils.flop_counter import FlopCounterMode
 
 from chapters.ch6_regulator.config import load_config, resolve_method
 from chapters.ch6_regulator.methods import ALGOS, build_model, prepare_env
 from chapters.ch6_regulator.tasks import make_task_env
 from chapters.common.budget import Budget
+from chapters.common.exact_speedups import ExactSpeedupsMixin, ExactTD3
 
-OFF_POLICY = ("sac_reg", "td3_reg", "seditor", "sac_lag", "sac_pid")
+OFF_POLICY = ("sac_reg", "td3_reg", "seditor", "sac_lag", "sac_pid", "sac")
 ON_POLICY = ("ppo_pid", "simmer", "respo", "srcpo")
 ROLLOUT = 2048
+SAVINGS = {"on": (True,), "off": (False,), "both": (False, True)}
 
 
 def _budget(total: int) -> Budget:
@@ -39,19 +50,27 @@ def _budget(total: int) -> Budget:
     )  # fmt: skip
 
 
-def _model(method: str | None, task: str, on_policy: bool) -> BaseAlgorithm:
-    """The method's model from its config; None builds the plain SB3 reference (SAC or PPO-PID's PPO)."""
+def _model(
+    method: str | None, task: str, on_policy: bool, exact: bool | None = None, fast_tanh: bool = False
+) -> BaseAlgorithm:
+    """The method's model from its config (exact: its `exact_speedups`, where it has the switch;
+    fast_tanh: FastTanh cost critics); None builds the plain SB3 reference (SAC with SAC-Reg's
+    settings, or PPO-PID's PPO)."""
     cfg = load_config()
     name = method or ("ppo_pid" if on_policy else "sac_reg")
-    overrides: dict[str, Any] = {"sb3": {"n_steps": ROLLOUT}} if on_policy else {}
+    overrides: dict[str, Any] = {"sb3": {"n_steps": ROLLOUT}} if on_policy else {"sb3": {}}
     if name == "respo":  # full-batch updates over the (shortened) rollout
         overrides["sb3"]["batch_size"] = ROLLOUT
+    if exact is not None:
+        overrides["sb3"]["exact_speedups"] = exact
+    if fast_tanh:
+        overrides["sb3"]["fast_tanh"] = True
     mcfg = resolve_method(cfg, name, task, overrides=overrides, algos=ALGOS)
     env = prepare_env(mcfg, make_task_env(task)) if method else make_task_env(task)
     if method is not None:
         return build_model(mcfg, env, 0, _budget(10 * ROLLOUT), device="cpu")
     if on_policy:
-        kw = {k: v for k, v in mcfg.sb3.items() if k not in ("cost_limit", "pid_kwargs")}
+        kw = {k: v for k, v in mcfg.sb3.items() if k not in ("cost_limit", "pid_kwargs", "exact_speedups")}
         arch = {"net_arch": mcfg.policy.net_arch}
         return PPO("MlpPolicy", env, seed=0, device="cpu", policy_kwargs=arch, **kw)
     kw = {k: v for k, v in mcfg.sb3.items() if k != "buffer_size"}
@@ -61,15 +80,55 @@ def _model(method: str | None, task: str, on_policy: bool) -> BaseAlgorithm:
     )  # fmt: skip
 
 
-def time_off_policy(model: OffPolicyAlgorithm, steps: int, repeats: int) -> float:
-    """Seconds per gradient step after filling the buffer with `2 * batch` env steps."""
-    model.learn(2 * model.batch_size)  # also builds the logger and everything learn() sets up
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+def _td3(task: str, exact: bool | None = None) -> TD3:
+    """TD3 with TD3-Reg's settings: SB3's own (exact None) or `ExactTD3` with the savings on/off."""
+    mcfg = resolve_method(load_config(), "td3_reg", task, algos=ALGOS)
+    kw = {k: v for k, v in mcfg.sb3.items() if k != "buffer_size"}
+    if exact is not None:
+        kw["exact_speedups"] = exact
+    return (TD3 if exact is None else ExactTD3)(
+        "MlpPolicy", make_task_env(task), seed=0, device="cpu", learning_starts=0, buffer_size=10_000,
+        policy_kwargs={"net_arch": mcfg.policy.net_arch}, **kw,
+    )  # fmt: skip
+
+
+def _has_switch(method: str) -> bool:
+    return issubclass(ALGOS[load_config().methods[method].algo], ExactSpeedupsMixin)
+
+
+def prepare_off_policy(model: OffPolicyAlgorithm) -> None:
+    """Fill the buffer with `2 * batch` env steps without training (learn() also builds the logger),
+    then two warm-up gradient steps (optimiser state, allocator)."""
+    model.learning_starts = 2 * model.batch_size
+    model.learn(2 * model.batch_size)
+    model.train(gradient_steps=2, batch_size=model.batch_size)
+
+
+def time_train(model: OffPolicyAlgorithm, steps: int) -> tuple[float, float]:
+    """(wall, thread CPU) seconds per gradient step of one `train(steps)` call; the CPU time is less
+    affected by other processes preempting this one."""
+    t0, c0 = time.perf_counter(), time.thread_time()
+    model.train(gradient_steps=steps, batch_size=model.batch_size)
+    return (time.perf_counter() - t0) / steps, (time.thread_time() - c0) / steps
+
+
+def step_flops(model: OffPolicyAlgorithm, steps: int = 2) -> float:
+    """Matmul/conv FLOPs of one gradient step (forward + backward), averaged over `steps` (TD3's delay)."""
+    with FlopCounterMode(display=False) as counter:
         model.train(gradient_steps=steps, batch_size=model.batch_size)
-        times.append((time.perf_counter() - t0) / steps)
-    return float(np.median(times))
+    return counter.get_total_flops() / steps
+
+
+def matmul_peak(n: int = 2048, repeats: int = 3) -> float:
+    """FLOP/s (thread CPU time) of the fastest of `repeats` n x n fp32 matmuls on the torch threads."""
+    a, b = th.randn(n, n), th.randn(n, n)
+    a @ b  # warm-up
+    best = float("inf")
+    for _ in range(repeats):
+        c0 = time.thread_time()
+        a @ b
+        best = min(best, time.thread_time() - c0)
+    return 2 * n**3 / best
 
 
 def time_on_policy(model: BaseAlgorithm, repeats: int) -> float:
@@ -87,32 +146,84 @@ def time_on_policy(model: BaseAlgorithm, repeats: int) -> float:
     return float(np.median(times))
 
 
+def off_policy_rows(
+    task: str, methods: list[str], savings: str, steps: int, repeats: int, tanh_ablation: bool = False
+) -> list[dict]:
+    """Interleaved per-gradient-step timings of SB3 SAC, SB3 TD3 and every method x savings setting
+    (tanh_ablation: also each regulated method with the savings on and FastTanh cost critics)."""
+    models: dict[str, OffPolicyAlgorithm] = {"SB3 SAC": _model(None, task, False), "SB3 TD3": _td3(task)}  # type: ignore[dict-item]
+    if True in SAVINGS[savings]:
+        models["td3 (savings on)"] = _td3(task, True)
+    for m in methods:
+        for exact in SAVINGS[savings] if _has_switch(m) else (None,):
+            label = m if exact is None else f"{m} (savings {'on' if exact else 'off'})"
+            models[label] = _model(m, task, False, exact)  # type: ignore[assignment]
+            if exact and tanh_ablation and hasattr(models[label].policy, "regulator"):
+                models[f"{m} (savings on, FastTanh)"] = _model(m, task, False, exact, fast_tanh=True)
+    for model in models.values():
+        prepare_off_policy(model)
+    wall: dict[str, list[float]] = {k: [] for k in models}
+    cpu: dict[str, list[float]] = {k: [] for k in models}
+    labels = list(models)
+    for r in range(repeats):  # ABAB...: every round times every model once, starting one further on
+        for label in labels[r % len(labels) :] + labels[: r % len(labels)]:
+            w, c = time_train(models[label], steps)
+            wall[label].append(w)
+            cpu[label].append(c)
+    flops = {label: step_flops(model) for label, model in models.items()}
+    # after the timings: a long AVX-512 matmul can lower the clock of whatever runs next
+    peak = matmul_peak(repeats=3 * repeats)
+    base, base_cpu = float(np.median(wall["SB3 SAC"])), float(np.median(cpu["SB3 SAC"]))
+    rows = []
+    for label in models:
+        t, c = float(np.median(wall[label])), float(np.median(cpu[label]))
+        rows.append(
+            {
+                "method": label, "kind": "per gradient step", "seconds": t, "ratio": t / base,
+                "cpu_seconds": c, "cpu_ratio": c / base_cpu, "gflop": flops[label] / 1e9,
+                "peak_fraction": flops[label] / c / peak,
+            }
+        )  # fmt: skip
+    print(f"single-thread fp32 matmul peak (2048^3, best of {3 * repeats}): {peak / 1e9:.1f} GFLOP/s")
+    return rows
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--task", default="Ant")
-    p.add_argument("--grad-steps", type=int, default=200)
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--grad-steps", type=int, default=100)
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--savings", choices=sorted(SAVINGS), default="both", help="issue 17's exact savings")
+    p.add_argument("--methods", nargs="+", choices=OFF_POLICY, default=list(OFF_POLICY))
+    p.add_argument("--no-on-policy", action="store_true", help="time the off-policy methods only")
+    p.add_argument("--tanh-ablation", action="store_true", help="also savings on + FastTanh cost critics")
     p.add_argument("--out", default=None, help="also write the numbers as JSON")
     args = p.parse_args()
     th.set_num_threads(1)
-    rows: list[dict[str, Any]] = []
-    base = time_off_policy(_model(None, args.task, False), args.grad_steps, args.repeats)  # type: ignore[arg-type]
-    rows.append({"method": "SB3 SAC", "kind": "per gradient step", "seconds": base, "ratio": 1.0})
-    for m in OFF_POLICY:
-        t = time_off_policy(_model(m, args.task, False), args.grad_steps, args.repeats)  # type: ignore[arg-type]
-        rows.append({"method": m, "kind": "per gradient step", "seconds": t, "ratio": t / base})
-    base = time_on_policy(_model(None, args.task, True), args.repeats)
-    rows.append({"method": "SB3 PPO", "kind": f"per {ROLLOUT}-step update", "seconds": base, "ratio": 1.0})
-    for m in ON_POLICY:
-        t = time_on_policy(_model(m, args.task, True), args.repeats)
-        rows.append({"method": m, "kind": f"per {ROLLOUT}-step update", "seconds": t, "ratio": t / base})
-    print(f"{args.task}, one torch thread, median of {args.repeats}")
-    print(f"{'method':>10} | {'unit':>22} | {'ms':>9} | ratio vs SB3")
+    rows = off_policy_rows(
+        args.task, args.methods, args.savings, args.grad_steps, args.repeats, args.tanh_ablation
+    )
+    if not args.no_on_policy:
+        base = time_on_policy(_model(None, args.task, True), args.repeats)
+        rows.append(
+            {"method": "SB3 PPO", "kind": f"per {ROLLOUT}-step update", "seconds": base, "ratio": 1.0}
+        )
+        for m in ON_POLICY:
+            t = time_on_policy(_model(m, args.task, True), args.repeats)
+            rows.append({"method": m, "kind": f"per {ROLLOUT}-step update", "seconds": t, "ratio": t / base})
+    print(f"{args.task}, one torch thread, median of {args.repeats} (off-policy interleaved)")
+    print(f"{'method':>30} | {'unit':>22} | {'ms':>9} | ratio | cpu ms | cpu ratio | GFLOP | % peak (cpu)")
     for r in rows:
-        print(f"{r['method']:>10} | {r['kind']:>22} | {1e3 * r['seconds']:9.1f} | {r['ratio']:5.2f}")
+        extra = (
+            f" | {1e3 * r['cpu_seconds']:6.1f} | {r['cpu_ratio']:9.2f} | {r['gflop']:5.2f}"
+            f" | {100 * r['peak_fraction']:5.1f}"
+            if "gflop" in r
+            else ""
+        )
+        print(f"{r['method']:>30} | {r['kind']:>22} | {1e3 * r['seconds']:9.1f} | {r['ratio']:5.2f}{extra}")
     if args.out:
         with open(args.out, "w") as fh:
-            json.dump({"task": args.task, "rows": rows}, fh, indent=2)
+            json.dump({"task": args.task, "savings": args.savings, "rows": rows}, fh, indent=2)
 
 
 if __name__ == "__main__":

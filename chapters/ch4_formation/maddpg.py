@@ -15,6 +15,7 @@ import torch
 
 from chapters.ch4_formation.masac import AgentConfig, CTDEAgent, adam, clip_step
 from chapters.ch4_formation.networks import soft_update, squash
+from chapters.common.exact_speedups import frozen
 
 
 class MADDPGConfig(AgentConfig):
@@ -42,8 +43,8 @@ class MADDPG(CTDEAgent):
         self.critic = self._make_mlp_critic(n_q=1)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        self.actor_opt = adam(self.actor.parameters(), c.lr)
-        self.critic_opt = adam(self.critic.parameters(), c.lr)
+        self.actor_opt = adam(self.actor.parameters(), c.lr, self.exact_speedups)
+        self.critic_opt = adam(self.critic.parameters(), c.lr, self.exact_speedups)
         low = torch.as_tensor(self.action_low, dtype=torch.float32, device=self.device)
         high = torch.as_tensor(self.action_high, dtype=torch.float32, device=self.device)
         self._low, self._high, self._half = low, high, 0.5 * (high - low)
@@ -72,17 +73,16 @@ class MADDPG(CTDEAgent):
         critic_loss = (q - y).pow(2).mean(0).sum()  # summed over the agents' critics
         clip_step(self.critic_opt, critic_loss, list(self.critic.parameters()), c.critic_grad_clip)
 
-        self.critic.requires_grad_(False)
-        u, _ = self.actor(batch.obs)
-        a = squash(u, self.actor.low, self.actor.high)
-        others = batch.act if c.other_actions == "buffer" else None
-        (q_pi,) = self.critic(batch.obs, a, others=others, own_action_grad=True)
-        actor_loss = -q_pi.mean(0).sum() + c.action_reg * u.pow(2).mean()
-        clip_step(self.actor_opt, actor_loss, list(self.actor.parameters()), c.actor_grad_clip)
-        self.critic.requires_grad_(True)
+        with frozen(self.critic, enabled=self.exact_speedups):  # no weight gradients for the critic here
+            u, _ = self.actor(batch.obs)
+            a = squash(u, self.actor.low, self.actor.high)
+            others = batch.act if c.other_actions == "buffer" else None
+            (q_pi,) = self.critic(batch.obs, a, others=others, own_action_grad=True)
+            actor_loss = -q_pi.mean(0).sum() + c.action_reg * u.pow(2).mean()
+            clip_step(self.actor_opt, actor_loss, list(self.actor.parameters()), c.actor_grad_clip)
 
-        soft_update(self.critic_target, self.critic, c.tau)
-        soft_update(self.actor_target, self.actor, c.tau)
+        soft_update(self.critic_target, self.critic, c.tau, self.exact_speedups)
+        soft_update(self.actor_target, self.actor, c.tau, self.exact_speedups)
         self.n_updates += 1
         return {
             "critic_loss": float(critic_loss.detach()) / n,

@@ -31,6 +31,7 @@ from chapters.ch4_formation.networks import (
 )
 from chapters.ch4_formation.replay import JointBatch, JointReplayBuffer
 from chapters.common.config import StrictModel
+from chapters.common.exact_speedups import frozen
 
 
 class AgentConfig(StrictModel):
@@ -67,9 +68,10 @@ class MASACConfig(AgentConfig):
     other_actions: Literal["policy", "buffer"] = "policy"
 
 
-def adam(params: Iterable[nn.Parameter], lr: float) -> torch.optim.Adam:
-    """Adam with the fused kernel: one op per step instead of several per tensor (~7 % of an update)."""
-    return torch.optim.Adam(params, lr=lr, fused=True)
+def adam(params: Iterable[nn.Parameter], lr: float, fused: bool = True) -> torch.optim.Adam:
+    """Adam with the fused kernel: one op per step instead of several per tensor (~7 % of an update;
+    exact, issue 17); fused=False: torch's default implementation."""
+    return torch.optim.Adam(params, lr=lr, fused=True if fused else None)
 
 
 def clip_step(
@@ -83,7 +85,12 @@ def clip_step(
 
 
 class CTDEAgent(ABC):
-    """Plumbing shared by MASAC and MADDPG: seeding, acting, storing, replay and checkpoint I/O."""
+    """Plumbing shared by MASAC and MADDPG: seeding, acting, storing, replay and checkpoint I/O.
+
+    exact_speedups (default True; not saved, a loaded agent uses the default): the exact CPU savings of
+    `chapters.common.exact_speedups` (fused Adam, the critic frozen in the actor loss, one lerp for the
+    targets); False runs the plain code. Results agree to float rounding.
+    """
 
     config_cls: ClassVar[type[AgentConfig]] = AgentConfig
     _modules: ClassVar[tuple[str, ...]] = ()
@@ -99,8 +106,10 @@ class CTDEAgent(ABC):
         seed: int = 0,
         device: str | torch.device = "cpu",
         config: AgentConfig | None = None,
+        exact_speedups: bool = True,
         **hyper: Any,
     ) -> None:
+        self.exact_speedups = bool(exact_speedups)
         base = config.model_dump() if config is not None else {}
         self.config = self.config_cls(**{**base, **hyper})  # keyword hyperparameters override `config`
         self.n_agents, self.state_dim, self.scan_dim = n_agents, state_dim, scan_dim
@@ -258,9 +267,9 @@ class MASAC(CTDEAgent):
         self.log_alpha_holder = nn.ParameterDict(
             {"log_alpha": nn.Parameter(torch.tensor(math.log(c.alpha0), device=self.device))}
         )
-        self.actor_opt = adam(self.actor.parameters(), c.lr)
-        self.critic_opt = adam(self.critic.parameters(), c.lr)
-        self.alpha_opt = adam(self.log_alpha_holder.parameters(), c.lr)
+        self.actor_opt = adam(self.actor.parameters(), c.lr, self.exact_speedups)
+        self.critic_opt = adam(self.critic.parameters(), c.lr, self.exact_speedups)
+        self.alpha_opt = adam(self.log_alpha_holder.parameters(), c.lr, self.exact_speedups)
 
     @property
     def log_alpha(self) -> torch.Tensor:
@@ -311,13 +320,12 @@ class MASAC(CTDEAgent):
         clip_step(self.critic_opt, critic_loss, list(self.critic.parameters()), c.critic_grad_clip)
 
         self.critic.eval()
-        self.critic.requires_grad_(False)  # no weight gradients for the critic in the actor step
-        a, logp = self.actor.sample(batch.obs, self.generator)
-        others = batch.act if c.other_actions == "buffer" else None
-        q_pi = torch.min(*self.critic(batch.obs, a, others=others, own_action_grad=True))
-        actor_loss = (alpha * logp - q_pi).mean(0).sum()
-        clip_step(self.actor_opt, actor_loss, list(self.actor.parameters()), c.actor_grad_clip)
-        self.critic.requires_grad_(True)
+        with frozen(self.critic, enabled=self.exact_speedups):  # no weight gradients for the critic here
+            a, logp = self.actor.sample(batch.obs, self.generator)
+            others = batch.act if c.other_actions == "buffer" else None
+            q_pi = torch.min(*self.critic(batch.obs, a, others=others, own_action_grad=True))
+            actor_loss = (alpha * logp - q_pi).mean(0).sum()
+            clip_step(self.actor_opt, actor_loss, list(self.actor.parameters()), c.actor_grad_clip)
 
         if c.learn_alpha:
             alpha_loss = -(self.log_alpha * (logp.detach() + c.target_entropy)).mean()
@@ -325,7 +333,7 @@ class MASAC(CTDEAgent):
             alpha_loss.backward()
             self.alpha_opt.step()
 
-        soft_update(self.critic_target, self.critic, c.tau)
+        soft_update(self.critic_target, self.critic, c.tau, self.exact_speedups)
         self.n_updates += 1
         return {
             "critic_loss": float(critic_loss.detach()) / n,

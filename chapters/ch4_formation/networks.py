@@ -16,6 +16,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from chapters.common.exact_speedups import lerp_targets
+
 STATE_DIM = 12
 SCAN_DIM = 40
 ACTION_DIM = 2
@@ -346,9 +348,10 @@ class MLPCritic(nn.Module):
         return tuple(out.reshape(self.n_q, n, b).transpose(1, 2).unbind(0))
 
 
-def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
-    """Polyak update of parameters; buffers (BatchNorm running statistics) are copied (as SB3 does)."""
-    with torch.no_grad():
-        torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)  # one op for all
-        for t, s in zip(target.buffers(), source.buffers(), strict=True):
-            t.copy_(s)
+def soft_update(target: nn.Module, source: nn.Module, tau: float, fused: bool = True) -> None:
+    """Polyak update of parameters; buffers (BatchNorm running statistics) are copied (as SB3 does).
+
+    fused: one `torch._foreach_lerp_` for all parameters (`lerp_targets`, issue 17); False: SB3's loop.
+    """
+    params, buffers = (source.parameters(), target.parameters()), (source.buffers(), target.buffers())
+    lerp_targets([params], tau, [buffers], fused)

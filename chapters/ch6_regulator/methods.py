@@ -7,7 +7,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch as th
-from stable_baselines3 import SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
@@ -17,14 +16,15 @@ from chapters.ch6_regulator.config import MethodConfig
 from chapters.ch6_regulator.sac_reg import SACReg
 from chapters.ch6_regulator.td3_reg import TD3Reg
 from chapters.common.budget import Budget
+from chapters.common.exact_speedups import ExactSAC, ExactTD3
 from chapters.common.sac_lagrangian import SACLagrangian
 
 #: algo name -> SB3 class. Baselines of later issues register here.
 ALGOS: dict[str, type[BaseAlgorithm]] = {
     "sac_reg": SACReg,
     "td3_reg": TD3Reg,
-    "sac": SAC,
-    "td3": TD3,
+    "sac": ExactSAC,  # SB3's SAC/TD3 with the exact CPU savings of issue 17 (exact_speedups=False: off)
+    "td3": ExactTD3,
     "sac_lag": SACLagrangian,  # multiplier chosen in the method's sb3 kwargs: 'lag' or 'pid'
     "ppo_pid": PPOPID,
     "respo": RESPO,

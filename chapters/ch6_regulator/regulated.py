@@ -17,6 +17,7 @@ from stable_baselines3.common.noise import ActionNoise
 
 from chapters.ch6_regulator.regulator import regulator_loss
 from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSamples
+from chapters.common.exact_speedups import ExactSpeedupsMixin
 from chapters.common.loss_stats import LossStats
 
 #: Order of the updates inside one gradient step. 'thesis' is Algorithm 1 (reward critic and actor,
@@ -41,8 +42,14 @@ LOG_KEYS = (
 )
 
 
-class RegulatedAlgorithm:
-    """Mixin for an SB3 off-policy actor-critic whose policy is a `RegulatedPolicyMixin`."""
+class RegulatedAlgorithm(ExactSpeedupsMixin):
+    """Mixin for an SB3 off-policy actor-critic whose policy is a `RegulatedPolicyMixin`.
+
+    exact_speedups (default True): the exact CPU savings of `chapters.common.exact_speedups` (frozen
+    critics inside the actor and regulator losses, fused Adam/AdamW, one lerp for all targets); False
+    runs the plain code. fast_tanh (default False): tanh cost critics as 2 sigmoid(2x) - 1, faster
+    only where torch's CPU tanh is slow. Results agree to float rounding either way.
+    """
 
     policy: Any
     replay_buffer: Any
@@ -65,6 +72,8 @@ class RegulatedAlgorithm:
         cost_lr: float = 1e-3,
         regulator_lr: float = 3e-4,
         reward_scale: float = 1.0,
+        exact_speedups: bool = True,
+        fast_tanh: bool = False,
         **kwargs: Any,
     ) -> None:
         """Regulator settings (thesis defaults): beta=10, lam=0.0015 (Eq. 6.8), cost_gamma=0.99
@@ -92,6 +101,7 @@ class RegulatedAlgorithm:
             "cost_lr": cost_lr,
             "regulator_lr": regulator_lr,
             "cost_clip": cost_clip,
+            "fast_tanh": bool(fast_tanh),
         }
         kwargs["policy_kwargs"] = {**extras, **(kwargs.get("policy_kwargs") or {})}
         buffer_class = kwargs.setdefault("replay_buffer_class", CostReplayBuffer)
@@ -100,7 +110,7 @@ class RegulatedAlgorithm:
                 "replay_buffer_class must be CostReplayBuffer (or a subclass): it stores the cost"
             )
         self._reset_log_stats()
-        super().__init__(policy, env, **kwargs)  # type: ignore[call-arg]
+        super().__init__(policy, env, exact_speedups=exact_speedups, **kwargs)
 
     # -- acting: Algorithm 1, lines 3-6 -----------------------------------------------------------
     def _sample_action(
@@ -135,18 +145,21 @@ class RegulatedAlgorithm:
         self._stats.add("cost_critic_loss", loss.item())
 
     def _update_regulator(self, obs: th.Tensor, actions: th.Tensor) -> None:
-        """Eq. (6.8): only the regulator's optimiser steps; the cost critics pass gradients through."""
+        """Eq. (6.8): only the regulator's optimiser steps; the cost critics pass gradients through
+        (to the action only: their weights are frozen with exact_speedups)."""
         actions = actions.detach()
-        rho = self.policy.scale(obs, actions)
-        both = th.cat(self.policy.cost_critic(obs, actions * rho), dim=1)
-        cost = both.max(dim=1, keepdim=True)[0]
-        if self.cost_clip is not None:
-            clipped = (cost < 0) | (cost > self.cost_clip)
-            self._stats.add("cost_clip_fraction", float(clipped.float().mean()))
-        loss = regulator_loss(self.policy.clip_cost(cost), rho, self.beta, self.lam)
-        self.policy.regulator.optimizer.zero_grad()
-        loss.backward()
-        self.policy.regulator.optimizer.step()
+        regulator = self.policy.regulator
+        with self._frozen(self.policy.cost_critic, keep=regulator.parameters()):
+            rho = self.policy.scale(obs, actions)
+            both = th.cat(self.policy.cost_critic(obs, actions * rho), dim=1)
+            cost = both.max(dim=1, keepdim=True)[0]
+            if self.cost_clip is not None:
+                clipped = (cost < 0) | (cost > self.cost_clip)
+                self._stats.add("cost_clip_fraction", float(clipped.float().mean()))
+            loss = regulator_loss(self.policy.clip_cost(cost), rho, self.beta, self.lam)
+            regulator.optimizer.zero_grad()
+            loss.backward()
+        regulator.optimizer.step()
         self._stats.add("regulator_loss", loss.item())
 
     def _run_updates(self, steps: dict[str, Callable[[], None]]) -> None:

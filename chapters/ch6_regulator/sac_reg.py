@@ -8,7 +8,6 @@ import torch as th
 import torch.nn.functional as F
 from stable_baselines3 import SAC
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.utils import polyak_update
 
 from chapters.ch6_regulator.policies import RegSACPolicy
 from chapters.ch6_regulator.regulated import RegulatedAlgorithm
@@ -35,10 +34,13 @@ class SACReg(RegulatedAlgorithm, SAC):
         for gradient_step in range(gradient_steps):
             self._gradient_step(self.replay_buffer.sample(batch_size, env=self._vec_normalize_env))
             if gradient_step % self.target_update_interval == 0:
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
-                cost = self.policy.cost_critic
-                polyak_update(cost.parameters(), self.policy.cost_critic_target.parameters(), self.tau)
+                self._update_targets(
+                    [
+                        (self.critic.parameters(), self.critic_target.parameters()),
+                        (self.policy.cost_critic.parameters(), self.policy.cost_critic_target.parameters()),
+                    ],
+                    [(self.batch_norm_stats, self.batch_norm_stats_target)],
+                )
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
 
@@ -104,13 +106,15 @@ class SACReg(RegulatedAlgorithm, SAC):
     def _update_actor(
         self, obs: th.Tensor, actions_pi: th.Tensor, log_prob: th.Tensor, ent_coef: th.Tensor
     ) -> None:
-        """Eq. (6.6) with SAC's entropy term: gradients reach pi through rho * a, never through rho."""
+        """Eq. (6.6) with SAC's entropy term: gradients reach pi through rho * a, never through rho
+        (nor into the critic's weights: frozen with exact_speedups)."""
         with th.no_grad():
             rho = self.policy.scale(obs, actions_pi.detach())
-        q_pi = th.cat(self.critic(obs, actions_pi * rho), dim=1).min(dim=1, keepdim=True)[0]
-        loss = (ent_coef * log_prob - q_pi).mean()
-        self.actor.optimizer.zero_grad()
-        loss.backward()
+        with self._frozen(self.critic, keep=self.actor.parameters()):
+            q_pi = th.cat(self.critic(obs, actions_pi * rho), dim=1).min(dim=1, keepdim=True)[0]
+            loss = (ent_coef * log_prob - q_pi).mean()
+            self.actor.optimizer.zero_grad()
+            loss.backward()
         self.actor.optimizer.step()
         self._stats.add("actor_loss", loss.item())
 

@@ -13,7 +13,6 @@ import torch as th
 import torch.nn.functional as F
 from stable_baselines3 import TD3
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.utils import polyak_update
 
 from chapters.ch6_regulator.policies import RegTD3Policy
 from chapters.ch6_regulator.regulated import RegulatedAlgorithm
@@ -34,12 +33,18 @@ class TD3Reg(RegulatedAlgorithm, TD3):
             delayed = self._n_updates % self.policy_delay == 0
             self._gradient_step(self.replay_buffer.sample(batch_size, env=self._vec_normalize_env), delayed)
             if delayed:
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
-                polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
-                polyak_update(self.actor_batch_norm_stats, self.actor_batch_norm_stats_target, 1.0)
                 cost = self.policy.cost_critic
-                polyak_update(cost.parameters(), self.policy.cost_critic_target.parameters(), self.tau)
+                self._update_targets(
+                    [
+                        (self.critic.parameters(), self.critic_target.parameters()),
+                        (self.actor.parameters(), self.actor_target.parameters()),
+                        (cost.parameters(), self.policy.cost_critic_target.parameters()),
+                    ],
+                    [
+                        (self.critic_batch_norm_stats, self.critic_batch_norm_stats_target),
+                        (self.actor_batch_norm_stats, self.actor_batch_norm_stats_target),
+                    ],
+                )
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
 
     def _gradient_step(self, batch: CostReplayBufferSamples, delayed: bool) -> None:
@@ -75,12 +80,14 @@ class TD3Reg(RegulatedAlgorithm, TD3):
         self._stats.add("critic_loss", loss.item())
 
     def _update_actor(self, obs: th.Tensor) -> None:
-        """Eq. (6.6): maximise Q1 of the regulated action; rho is detached."""
+        """Eq. (6.6): maximise Q1 of the regulated action; rho is detached (and the critic's weights
+        frozen with exact_speedups)."""
         actions = self.actor(obs)
         with th.no_grad():
             rho = self.policy.scale(obs, actions.detach())
-        loss = -self.critic.q1_forward(obs, actions * rho).mean()
-        self.actor.optimizer.zero_grad()
-        loss.backward()
+        with self._frozen(self.critic, keep=self.actor.parameters()):
+            loss = -self.critic.q1_forward(obs, actions * rho).mean()
+            self.actor.optimizer.zero_grad()
+            loss.backward()
         self.actor.optimizer.step()
         self._stats.add("actor_loss", loss.item())

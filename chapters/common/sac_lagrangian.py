@@ -15,12 +15,12 @@ import torch as th
 import torch.nn.functional as F
 from stable_baselines3 import SAC
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.sac.policies import SACPolicy
 
 from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSamples
 from chapters.common.cost_critic import CostCriticPolicyMixin
 from chapters.common.episode_costs import EpisodeCostTracker
+from chapters.common.exact_speedups import ExactSpeedupsMixin
 from chapters.common.lagrangian import GradientLagrangian, PIDLagrangian
 from chapters.common.loss_stats import LossStats
 
@@ -36,13 +36,15 @@ class CostSACPolicy(CostCriticPolicyMixin, SACPolicy):
         super().__init__(*args, **kwargs)
 
 
-class SACLagrangian(SAC):
+class SACLagrangian(ExactSpeedupsMixin, SAC):
     """SAC with a Lagrangian cost penalty. `multiplier='lag'` is SAC-Lag, `'pid'` is SAC-PID.
 
     cost_limit: d per episode (OmniSafe 25); multiplier_kwargs: passed to `GradientLagrangian`
     (lr, lambda_init, upper) or `PIDLagrangian` (kp, ki, kd, ...); cost_gamma: Q_c's discount;
     policy_delay: actor and target updates every n-th gradient step (OmniSafe 2); max_grad_norm: clip
-    of the critics' gradients (OmniSafe 40). Other keyword arguments are SB3 SAC's.
+    of the critics' gradients (OmniSafe 40); exact_speedups: the exact CPU savings of
+    `chapters.common.exact_speedups` (default True; False runs the plain code); fast_tanh: tanh cost
+    critic computed as 2 sigmoid(2x) - 1 (default False). Other keyword arguments are SB3 SAC's.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": CostSACPolicy}
@@ -59,6 +61,8 @@ class SACLagrangian(SAC):
         multiplier_start: int = 0,
         policy_delay: int = 1,
         max_grad_norm: float | None = 40.0,
+        exact_speedups: bool = True,
+        fast_tanh: bool = False,
         **kwargs: Any,
     ) -> None:
         if multiplier not in MULTIPLIERS:
@@ -76,7 +80,8 @@ class SACLagrangian(SAC):
         self.episode_costs = EpisodeCostTracker(cost_window)
         self._stats = LossStats()
         kwargs.setdefault("replay_buffer_class", CostReplayBuffer)
-        super().__init__(policy, env, **kwargs)
+        kwargs["policy_kwargs"] = {"fast_tanh": bool(fast_tanh), **(kwargs.get("policy_kwargs") or {})}
+        super().__init__(policy, env, exact_speedups=exact_speedups, **kwargs)
 
     # -- the multiplier follows the training episodes' cost -----------------------------------------
     def _store_transition(
@@ -130,16 +135,21 @@ class SACLagrangian(SAC):
         )
         if self._n_updates % self.policy_delay == 0:
             lam = self.lagrangian.value
-            q_pi = th.cat(self.critic(batch.observations, actions_pi), dim=1).min(1, keepdim=True)[0]
-            qc_pi = self.policy.cost_estimate(batch.observations, actions_pi, "max")
-            loss = ((ent_coef * log_prob - q_pi + lam * qc_pi) / (1 + lam)).mean()
-            self.actor.optimizer.zero_grad()
-            loss.backward()
+            with self._frozen(self.critic, cost_critic, keep=self.actor.parameters()):
+                q_pi = th.cat(self.critic(batch.observations, actions_pi), dim=1).min(1, keepdim=True)[0]
+                qc_pi = self.policy.cost_estimate(batch.observations, actions_pi, "max")
+                loss = ((ent_coef * log_prob - q_pi + lam * qc_pi) / (1 + lam)).mean()
+                self.actor.optimizer.zero_grad()
+                loss.backward()
             self.actor.optimizer.step()
             self._stats.add("actor_loss", loss.item())
-            polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-            polyak_update(cost_critic.parameters(), self.policy.cost_critic_target.parameters(), self.tau)
-            polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+            self._update_targets(
+                [
+                    (self.critic.parameters(), self.critic_target.parameters()),
+                    (cost_critic.parameters(), self.policy.cost_critic_target.parameters()),
+                ],
+                [(self.batch_norm_stats, self.batch_norm_stats_target)],
+            )
 
     def _entropy_step(self, log_prob: th.Tensor) -> th.Tensor:
         if self.ent_coef_optimizer is None or self.log_ent_coef is None:

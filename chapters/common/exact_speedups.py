@@ -1,0 +1,300 @@
+"""Exact CPU savings for off-policy actor-critic updates (issue 17): the same numbers, less work.
+
+Each saving leaves the update's mathematics unchanged (parameters agree to float rounding, checked by
+`tests/test_exact_speedups.py`); measured on SAC-Reg's gradient step (one torch thread, 256x256 MLPs,
+batch 256), side by side:
+
+1. `frozen`: no weight gradients for critics inside the actor's and regulator's losses (gradients
+   still reach the action through the critic); those gradients were discarded by the critic's next
+   `zero_grad` anyway: about -8 %.
+2. `fuse_optimizers`: Adam/AdamW with the fused kernel (one op per step instead of several per
+   tensor): about -6 %.
+3. `FastTanh`: tanh(x) = 2 sigmoid(2x) - 1, for CPUs whose torch tanh kernel is slow (profiled
+   there: ~20x ReLU at 256x256, about -4 % with tanh cost critics). Opt-in (`fast_tanh=True`): on
+   this package's AVX-512 machine tanh is vectorised and FastTanh makes SAC-Reg's step ~7 % slower.
+4. `lerp_targets`: one `torch._foreach_lerp_` over every target network's parameters instead of
+   SB3's per-tensor `polyak_update` loops: about -1.5 %.
+
+`ExactSpeedupsMixin` applies 1, 2 and 4 to an SB3 algorithm behind one switch, `exact_speedups`
+(default True; False is SB3's own code path): about -11 % for SAC-Reg and -25 % for SAC here.
+`ExactSAC`/`ExactTD3` are SB3's SAC/TD3 with the savings. The chapters know this module; it knows no
+chapter.
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from stable_baselines3 import SAC, TD3
+from stable_baselines3.common.utils import polyak_update
+from torch import nn
+
+#: Optimisers with a fused kernel (`fused=True`); `exact_speedups` needs one of these.
+FUSABLE_OPTIMIZERS: tuple[type[torch.optim.Optimizer], ...] = (torch.optim.Adam, torch.optim.AdamW)
+
+#: SB3 SAC's training logs (train/<key>), in SB3's order.
+SAC_LOG_KEYS = ("ent_coef", "actor_loss", "critic_loss", "ent_coef_loss")
+#: (online tensors, target tensors) of one network.
+TensorPair = tuple[Iterable[torch.Tensor], Iterable[torch.Tensor]]
+
+
+@contextmanager
+def frozen(*modules: nn.Module, keep: Iterable[nn.Parameter] = (), enabled: bool = True) -> Iterator[None]:
+    """Turn `requires_grad` off on the modules' parameters (except `keep`), restore it on exit.
+
+    Saving 1 (about -8 % of SAC-Reg's step): a critic inside the actor's loss (Eq. 6.6) or the
+    regulator's (Eq. 6.8) needs gradients w.r.t. its input action only, not its weights. The forward
+    pass must run inside the context (autograd records which leaves need gradients then). `keep`: the
+    stepping optimiser's parameters, in case a module shares some (e.g. a shared features extractor).
+    """
+    if not enabled:
+        yield
+        return
+    kept = {id(p) for p in keep}
+    params = [p for m in modules for p in m.parameters() if id(p) not in kept]
+    flags = [p.requires_grad for p in params]
+    for p in params:
+        p.requires_grad_(False)
+    try:
+        yield
+    finally:
+        for p, flag in zip(params, flags, strict=True):
+            p.requires_grad_(flag)
+
+
+class FastTanh(nn.Module):
+    """tanh(x) = 2 sigmoid(2x) - 1, an identity (saving 3, opt-in: see the module docstring).
+
+    Pays where torch's CPU tanh kernel is much slower than sigmoid (not on AVX-512 builds); the two
+    agree to float rounding (~1e-7). No parameters, so state dicts equal those with `nn.Tanh`.
+    """
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return 2.0 * torch.sigmoid(2.0 * x) - 1.0
+
+
+def fuse_optimizers(*optimizers: torch.optim.Optimizer) -> None:
+    """Switch Adam/AdamW to the fused kernel in place (saving 2: about -6 % of SAC-Reg's step).
+
+    The same as building them with `fused=True` (what loading a fused optimiser's state dict does):
+    the param groups' `fused` flag, and step counters on the parameters' device. Works on optimisers
+    with state (a resumed run). Raises for an optimiser without a fused kernel.
+    """
+    for opt in optimizers:
+        if not isinstance(opt, FUSABLE_OPTIMIZERS):
+            valid = ", ".join(c.__name__ for c in FUSABLE_OPTIMIZERS)
+            raise ValueError(
+                f"exact_speedups=True needs a fused optimizer, got {type(opt).__name__} "
+                f"(valid optimizer_class: {valid}); or set exact_speedups=False"
+            )
+        for group in opt.param_groups:
+            if group.get("differentiable"):
+                raise ValueError("exact_speedups=True: a differentiable optimizer has no fused kernel")
+            group["fused"], group["foreach"] = True, None
+            for p in group["params"]:
+                state = opt.state.get(p, {})
+                if "step" in state:
+                    state["step"] = torch.as_tensor(state["step"], dtype=torch.float32, device=p.device)
+        opt._step_supports_amp_scaling = True  # as torch's constructor sets it for fused=True
+
+
+def is_fused(optimizer: torch.optim.Optimizer) -> bool:
+    """Whether every param group of `optimizer` steps with the fused kernel."""
+    return all(bool(g.get("fused")) for g in optimizer.param_groups)
+
+
+def lerp_targets(
+    pairs: Iterable[TensorPair], tau: float, copies: Iterable[TensorPair] = (), fused: bool = True
+) -> None:
+    """Polyak update theta' <- theta' + tau (theta - theta') of every (online, target) pair.
+
+    Saving 4 (about -1.5 % of SAC-Reg's step): one `torch._foreach_lerp_` over all target networks.
+    `copies` (e.g. batch-norm running statistics, any dtype) are copied exactly, what SB3's
+    polyak_update(., 1.0) gives for finite values. fused=False: SB3's `polyak_update` per pair.
+    """
+    pairs, copies = [(list(o), list(t)) for o, t in pairs], [(list(o), list(t)) for o, t in copies]
+    for online, target in (*pairs, *copies):
+        if len(online) != len(target):
+            raise ValueError(f"online and target networks differ: {len(online)} vs {len(target)} tensors")
+    with torch.no_grad():
+        if fused:
+            target_all = [t for _, ts in pairs for t in ts]
+            if target_all:
+                torch._foreach_lerp_(target_all, [o for os, _ in pairs for o in os], tau)
+        else:
+            for online, target in pairs:
+                polyak_update(online, target, tau)
+        for online, target in copies:
+            for o, t in zip(online, target, strict=True):
+                t.copy_(o)
+
+
+class ExactSpeedupsMixin:
+    """Puts savings 1, 2 and 4 behind `exact_speedups` (default True) in an SB3 off-policy algorithm.
+
+    Mix in before the SB3 class. Every optimiser the algorithm saves (`_get_torch_save_params`) is
+    fused after `_setup_model` and after `set_parameters` (a checkpoint's optimiser state carries its
+    own `fused` flag). Subclasses build their losses inside `self._frozen(...)` and update targets with
+    `self._update_targets(...)`; with exact_speedups=False both are SB3's own code.
+    """
+
+    tau: float
+
+    def __init__(self, *args: Any, exact_speedups: bool = True, **kwargs: Any) -> None:
+        self.exact_speedups = bool(exact_speedups)
+        super().__init__(*args, **kwargs)  # type: ignore[call-arg]
+
+    def _setup_model(self) -> None:
+        super()._setup_model()  # type: ignore[misc]
+        self._fuse_optimizers()
+
+    def set_parameters(self, *args: Any, **kwargs: Any) -> None:
+        super().set_parameters(*args, **kwargs)  # type: ignore[misc]
+        self._fuse_optimizers()
+
+    def model_optimizers(self) -> list[torch.optim.Optimizer]:
+        """Every optimiser saved with the model (actor, critics, cost critics, regulator, entropy)."""
+        names = self._get_torch_save_params()[0]  # type: ignore[attr-defined]
+        found = [operator.attrgetter(n)(self) for n in names]
+        return [o for o in found if isinstance(o, torch.optim.Optimizer)]
+
+    def _fuse_optimizers(self) -> None:
+        if self.exact_speedups:
+            fuse_optimizers(*self.model_optimizers())
+
+    def _frozen(self, *modules: nn.Module, keep: Iterable[nn.Parameter] = ()) -> Any:
+        """`frozen(*modules, keep=keep)` when exact_speedups is on, else a no-op context."""
+        return frozen(*modules, keep=keep, enabled=self.exact_speedups)
+
+    def _update_targets(self, pairs: Sequence[TensorPair], copies: Sequence[TensorPair] = ()) -> None:
+        """Polyak-average `pairs` with `self.tau` and copy `copies` (`lerp_targets`)."""
+        lerp_targets(pairs, self.tau, copies, fused=self.exact_speedups)
+
+
+class ExactSAC(ExactSpeedupsMixin, SAC):
+    """SB3's SAC (same losses, order, random draws and logs) with the exact savings 1, 2 and 4."""
+
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        """SB3 SAC's `train`; with exact_speedups the actor loss runs with the critic frozen."""
+        if not self.exact_speedups:
+            return super().train(gradient_steps, batch_size)
+        self.policy.set_training_mode(True)
+        optimizers = [self.actor.optimizer, self.critic.optimizer]
+        if self.ent_coef_optimizer is not None:
+            optimizers.append(self.ent_coef_optimizer)
+        self._update_learning_rate(optimizers)
+        logs: dict[str, list[float]] = {k: [] for k in SAC_LOG_KEYS}
+        for gradient_step in range(gradient_steps):
+            batch = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            discounts = batch.discounts if batch.discounts is not None else self.gamma
+            if self.use_sde:
+                self.actor.reset_noise()
+            actions_pi, log_prob = self.actor.action_log_prob(batch.observations)
+            log_prob = log_prob.reshape(-1, 1)
+            if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
+                ent_coef = torch.exp(self.log_ent_coef.detach())  # temperature loss (SAC v2)
+                ent_loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
+                logs["ent_coef_loss"].append(ent_loss.item())
+                self.ent_coef_optimizer.zero_grad()
+                ent_loss.backward()
+                self.ent_coef_optimizer.step()
+            else:
+                ent_coef = self.ent_coef_tensor
+            logs["ent_coef"].append(ent_coef.item())
+            with torch.no_grad():  # soft Bellman target, min over the target twins
+                next_a, next_logp = self.actor.action_log_prob(batch.next_observations)
+                next_q = torch.cat(self.critic_target(batch.next_observations, next_a), dim=1)
+                next_q = next_q.min(dim=1, keepdim=True)[0] - ent_coef * next_logp.reshape(-1, 1)
+                target = batch.rewards + (1 - batch.dones) * discounts * next_q
+            current = self.critic(batch.observations, batch.actions)
+            critic_loss = 0.5 * sum(F.mse_loss(q, target) for q in current)
+            logs["critic_loss"].append(critic_loss.item())  # type: ignore[union-attr]
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()  # type: ignore[union-attr]
+            self.critic.optimizer.step()
+            with self._frozen(self.critic, keep=self.actor.parameters()):
+                q_pi = torch.cat(self.critic(batch.observations, actions_pi), dim=1)
+                q_pi = q_pi.min(dim=1, keepdim=True)[0]
+                actor_loss = (ent_coef * log_prob - q_pi).mean()
+                logs["actor_loss"].append(actor_loss.item())
+                self.actor.optimizer.zero_grad()
+                actor_loss.backward()
+            self.actor.optimizer.step()
+            if gradient_step % self.target_update_interval == 0:
+                self._update_targets(
+                    [(self.critic.parameters(), self.critic_target.parameters())],
+                    [(self.batch_norm_stats, self.batch_norm_stats_target)],
+                )
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        for key, values in logs.items():
+            if values:
+                self.logger.record(f"train/{key}", np.mean(values))
+
+
+class ExactTD3(ExactSpeedupsMixin, TD3):
+    """SB3's TD3 (same losses, delays, random draws and logs) with the exact savings 1, 2 and 4."""
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        """SB3 TD3's `train`; with exact_speedups the actor loss runs with the critic frozen."""
+        if not self.exact_speedups:
+            return super().train(gradient_steps, batch_size)
+        self.policy.set_training_mode(True)
+        self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
+        actor_losses, critic_losses = [], []
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            batch = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            discounts = batch.discounts if batch.discounts is not None else self.gamma
+            with torch.no_grad():  # target policy smoothing, clipped double-Q target
+                noise = batch.actions.clone().data.normal_(0, self.target_policy_noise)
+                noise = noise.clamp(-self.target_noise_clip, self.target_noise_clip)
+                next_a = (self.actor_target(batch.next_observations) + noise).clamp(-1, 1)
+                next_q = torch.cat(self.critic_target(batch.next_observations, next_a), dim=1)
+                target = batch.rewards + (1 - batch.dones) * discounts * next_q.min(dim=1, keepdim=True)[0]
+            critic_loss = sum(F.mse_loss(q, target) for q in self.critic(batch.observations, batch.actions))
+            critic_losses.append(critic_loss.item())  # type: ignore[union-attr]
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()  # type: ignore[union-attr]
+            self.critic.optimizer.step()
+            if self._n_updates % self.policy_delay == 0:  # delayed policy and target updates
+                with self._frozen(self.critic, keep=self.actor.parameters()):
+                    q1_pi = self.critic.q1_forward(batch.observations, self.actor(batch.observations))
+                    actor_loss = -q1_pi.mean()
+                    actor_losses.append(actor_loss.item())
+                    self.actor.optimizer.zero_grad()
+                    actor_loss.backward()
+                self.actor.optimizer.step()
+                self._update_targets(
+                    [
+                        (self.critic.parameters(), self.critic_target.parameters()),
+                        (self.actor.parameters(), self.actor_target.parameters()),
+                    ],
+                    [
+                        (self.critic_batch_norm_stats, self.critic_batch_norm_stats_target),
+                        (self.actor_batch_norm_stats, self.actor_batch_norm_stats_target),
+                    ],
+                )
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        if actor_losses:
+            self.logger.record("train/actor_loss", np.mean(actor_losses))
+        self.logger.record("train/critic_loss", np.mean(critic_losses))
+
+
+__all__ = [
+    "FUSABLE_OPTIMIZERS",
+    "ExactSAC",
+    "ExactSpeedupsMixin",
+    "ExactTD3",
+    "FastTanh",
+    "frozen",
+    "fuse_optimizers",
+    "is_fused",
+    "lerp_targets",
+]
