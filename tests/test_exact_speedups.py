@@ -22,6 +22,7 @@ from torch import nn
 from chapters.ch4_formation.maddpg import MADDPG
 from chapters.ch4_formation.masac import MASAC
 from chapters.ch6_regulator import SACReg, TD3Reg
+from chapters.ch6_regulator.baselines.seditor import SEditor
 from chapters.common.exact_speedups import (
     ExactSAC,
     ExactTD3,
@@ -119,6 +120,12 @@ def _sac_lag(exact: bool, **kw: Any) -> SACLagrangian:
     )
 
 
+def _seditor(exact: bool) -> SEditor:
+    env = gym.make("SpeedLimit1D-v0")
+    pk = {**SMALL, **COST_SMALL}
+    return SEditor("MlpPolicy", env, seed=0, learning_starts=0, policy_kwargs=pk, exact_speedups=exact)
+
+
 def _sac(exact: bool) -> SAC:
     cls = ExactSAC if exact else SAC
     return cls("MlpPolicy", gym.make("SpeedLimit1D-v0"), seed=0, learning_starts=0, policy_kwargs=dict(SMALL))
@@ -143,6 +150,11 @@ CASES: dict[str, tuple[Callable[[bool], Any], Callable[[Any], dict[str, nn.Modul
     ),
     "sac_lag": (
         _sac_lag,
+        lambda m: {"critic": m.critic, "cost": m.policy.cost_critic},
+        {"critic": STEPS, "cost": STEPS},
+    ),
+    "seditor": (
+        _seditor,
         lambda m: {"critic": m.critic, "cost": m.policy.cost_critic},
         {"critic": STEPS, "cost": STEPS},
     ),

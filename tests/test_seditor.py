@@ -143,3 +143,22 @@ def test_seditor_trains_round_trips_and_logs_its_csv_keys(tmp_path) -> None:
     assert loaded.safety_weight == model.safety_weight
     assert loaded._last_weight_update == model._last_weight_update == 300
     assert (loaded.weight_update, loaded.weight_cap, loaded.unroll_length) == ("per_iteration", 50.0, 100)
+
+
+def test_alf_initial_collect_is_taken_where_the_run_affords_it() -> None:
+    """ALF's 50,000-step initial collect at the paper budget; shorter runs keep the budget's warm-up."""
+    from chapters.ch6_regulator.config import load_config, resolve_method
+    from chapters.ch6_regulator.methods import ALGOS, warm_up_steps
+    from chapters.common.budget import Budget
+
+    method = resolve_method(load_config(), "seditor", "Ant", algos=ALGOS)
+    assert method.initial_collect_steps == 50_000
+
+    def budget(total: int, starts: int) -> Budget:
+        return Budget(total_timesteps=total, seeds=[0], learning_starts=starts, log_every=100,
+                      eval_every=100, eval_episodes=1, checkpoint_every=100)  # fmt: skip
+
+    assert warm_up_steps(budget(1_000_000, 10_000), 50_000) == 50_000
+    assert warm_up_steps(budget(200_000, 10_000), 50_000) == 20_000
+    assert warm_up_steps(budget(10_000, 1_000), 50_000) == 1_000
+    assert warm_up_steps(budget(10_000, 1_000), None) == 1_000

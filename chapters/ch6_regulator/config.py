@@ -55,6 +55,11 @@ class MethodConfig(StrictModel):
     policy: PolicySettings = Field(default_factory=PolicySettings)
     action_noise_sigma: float | None = Field(None, description="Gaussian exploration noise (TD3)")
     regulator: RegulatorSettings | None = None
+    initial_collect_steps: int | None = Field(
+        None,
+        ge=0,
+        description="the method's own random warm-up (SEditor: ALF's), taken where <= 10 % of the run",
+    )
     fast: bool | Literal["auto"] = Field(
         "auto",
         description="SAC-Reg's GPU fast path (fast_path.py): auto = on iff CUDA; true raises elsewhere",

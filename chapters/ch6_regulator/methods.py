@@ -58,7 +58,7 @@ def build_model(
         dim = int(np.prod(env.action_space.shape))
         kwargs["action_noise"] = NormalActionNoise(np.zeros(dim), cfg.action_noise_sigma * np.ones(dim))
     if issubclass(cls, OffPolicyAlgorithm):  # warm-up and replay size come from the budget
-        kwargs["learning_starts"] = budget.learning_starts
+        kwargs["learning_starts"] = warm_up_steps(budget, cfg.initial_collect_steps)
         if budget.buffer_size is not None:
             kwargs["buffer_size"] = min(int(kwargs.get("buffer_size", 1_000_000)), budget.buffer_size)
     elif "n_steps" in kwargs:  # a rollout never longer than the run, so short budgets stop on time
@@ -66,6 +66,19 @@ def build_model(
         if "batch_size" in kwargs:
             kwargs["batch_size"] = min(int(kwargs["batch_size"]), kwargs["n_steps"])
     return cls("MlpPolicy", env, seed=seed, device=device, verbose=0, **kwargs)
+
+
+#: A method's own initial collect (SEditor: ALF's 50,000) takes at most this fraction of a run.
+INITIAL_COLLECT_MAX_FRACTION = 0.1
+
+
+def warm_up_steps(budget: Budget, initial_collect_steps: int | None = None) -> int:
+    """Random-action steps before learning: the budget's warm-up, or the method's own initial collect
+    (`initial_collect_steps`) where the run is long enough (at most 10 % of it, never below the budget's)."""
+    if initial_collect_steps is None:
+        return budget.learning_starts
+    cap = int(INITIAL_COLLECT_MAX_FRACTION * budget.total_timesteps)
+    return max(budget.learning_starts, min(int(initial_collect_steps), cap))
 
 
 def prepare_env(cfg: MethodConfig, env: gym.Env) -> gym.Env:

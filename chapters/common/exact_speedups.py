@@ -161,7 +161,12 @@ class ExactSpeedupsMixin:
     def model_optimizers(self) -> list[torch.optim.Optimizer]:
         """Every optimiser saved with the model (actor, critics, cost critics, regulator, entropy)."""
         names = self._get_torch_save_params()[0]  # type: ignore[attr-defined]
-        found = [operator.attrgetter(n)(self) for n in names]
+        found = []
+        for name in names:  # one a subclass builds after SB3's _setup_model is fused by that subclass
+            try:
+                found.append(operator.attrgetter(name)(self))
+            except AttributeError:
+                continue
         return [o for o in found if isinstance(o, torch.optim.Optimizer)]
 
     def _fuse_optimizers(self) -> None:

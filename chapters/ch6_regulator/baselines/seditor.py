@@ -41,12 +41,12 @@ from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
-from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.sac.policies import Actor, SACPolicy
 
 from chapters.common.config import ConfigError, check_choice
 from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSamples
 from chapters.common.cost_critic import CostCriticPolicyMixin
+from chapters.common.exact_speedups import ExactSpeedupsMixin
 from chapters.common.loss_stats import LossStats
 
 #: when the weights move: once per training iteration (ALF) or on every gradient step
@@ -105,7 +105,7 @@ class SEditorPolicy(CostCriticPolicyMixin, SACPolicy):
         return edit(action, self.editor(self.editor_input(observation, action), deterministic))
 
 
-class SEditor(SAC):
+class SEditor(ExactSpeedupsMixin, SAC):
     """SEditor on SB3's SAC, ALF's safe-locomotion configuration by default (see the module docstring).
 
     cost_threshold: per-step cost rate the weights enforce (loss on r_c = -cost against -cost_threshold);
@@ -180,6 +180,7 @@ class SEditor(SAC):
         # initial weights (1, 1) before normalisation: softplus(lambda) = 1 (ALF init_weights)
         self.lambda_raw = th.full((2,), inv_softplus(1.0), device=self.device).requires_grad_(True)
         self.weight_optimizer = th.optim.Adam([self.lambda_raw], lr=self.weight_lr)
+        self._fuse_optimizers()  # the editor's and the weights' optimisers too (exact_speedups)
         if not hasattr(self, "_last_weight_update"):  # kept by load(), which runs this after restoring
             self._reset_weight_iteration()
 
@@ -302,8 +303,12 @@ class SEditor(SAC):
         self._critic_step(pol.cost_critic, obs, batch.actions, y_c, "cost_critic_loss")
         self._actor_step(obs, a, logp, delta, alpha)
         self._editor_step(obs, a, delta, logp_d, alpha_d)
-        polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-        polyak_update(pol.cost_critic.parameters(), pol.cost_critic_target.parameters(), self.tau)
+        self._update_targets(
+            [
+                (self.critic.parameters(), self.critic_target.parameters()),
+                (pol.cost_critic.parameters(), pol.cost_critic_target.parameters()),
+            ]
+        )
 
     def _targets(
         self, batch: CostReplayBufferSamples, alpha: th.Tensor, alpha_d: th.Tensor
@@ -339,9 +344,10 @@ class SEditor(SAC):
         self, obs: th.Tensor, a: th.Tensor, logp: th.Tensor, delta: th.Tensor, alpha: th.Tensor
     ) -> None:
         """Utility policy: maximise Q_r of its edited action, the editor frozen, minus alpha_0 H."""
-        actor_loss = (alpha * logp - self._q_r(obs, edit(a, delta.detach()))).mean()
-        self.actor.optimizer.zero_grad()
-        actor_loss.backward()
+        with self._frozen(self.critic):  # the critics pass gradients to the action only
+            actor_loss = (alpha * logp - self._q_r(obs, edit(a, delta.detach()))).mean()
+            self.actor.optimizer.zero_grad()
+            actor_loss.backward()
         self.actor.optimizer.step()
         self._stats.add("actor_loss", actor_loss.item())
 
@@ -354,12 +360,13 @@ class SEditor(SAC):
         out = edit(a.detach(), delta)
         with th.no_grad():
             q_a = self._q_r(obs, a.detach())
-        lost_utility = F.relu(q_a - self._q_r(obs, out))
-        editor_loss = (
-            alpha_d * logp_d - (w_c * pol.cost_estimate(obs, out, "min") - w_u * lost_utility)
-        ).mean()
-        pol.editor.optimizer.zero_grad()
-        editor_loss.backward()
+        with self._frozen(self.critic, pol.cost_critic):
+            lost_utility = F.relu(q_a - self._q_r(obs, out))
+            editor_loss = (
+                alpha_d * logp_d - (w_c * pol.cost_estimate(obs, out, "min") - w_u * lost_utility)
+            ).mean()
+            pol.editor.optimizer.zero_grad()
+            editor_loss.backward()
         pol.editor.optimizer.step()
         self._stats.add("editor_loss", editor_loss.item())
         self._stats.add("lost_utility", lost_utility.mean().item())

@@ -217,7 +217,8 @@ methods:
       weight_cap: 50.0           # ALF safe-locomotion max_weight 50 on softplus(lambda); old: null
       weight_lr: 1.0e-2          # ALF LagrangianRewardWeightAlgorithm AdamTF lr 1e-2
       cost_threshold: 5.0e-4     # ALF safety-gym threshold on r_c = -cost (per step; the locomotion one is a speed)
-    policy: {net_arch: [256, 256], optimizer: adam}  # ALF safe-locomotion hidden (256, 256); initial collect 50000: see README
+    policy: {net_arch: [256, 256], optimizer: adam}  # ALF safe-locomotion hidden (256, 256)
+    initial_collect_steps: 50000   # ALF initial_collect_steps; taken where <= 10 % of the run (paper)
   srcpo:                         # SRCPO (Kim et al. 2024), off-policy as the authors' algorithm; safetygym.yaml, baselines.md
     algo: srcpo
     label: SRCPO
