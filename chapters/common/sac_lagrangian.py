@@ -4,6 +4,11 @@ Actor loss (alpha * log pi - min Q_r + lambda * Q_c(s, a~pi)) / (1 + lambda); co
 c + gamma_c (1 - done) Q_c,target(s', pi_det(s')); lambda from the mean cost of the last
 `cost_window` training episodes at every env step after `multiplier_start` steps, by gradient ascent
 ('lag') or the PID Lagrangian ('pid'). Baselines of thesis chapters 5 and 6; defaults in baselines.md.
+
+Settings follow OmniSafe 0.5.0's SACLag.yaml / SACPID.yaml (read from the installed package, 2026-12-18):
+alpha 0.2 fixed (`auto_alpha: False`), policy_delay 2, grad clip 40, lambda_lr 1e-5, lambda_init 0.001,
+PID 1e-6 / 1e-7 / 1e-7. The temperature is SB3's `ent_coef`: chapter 6 keeps OmniSafe's 0.2, chapter 5
+learns it (`auto`) like the SAC agents it is compared with.
 """
 
 from __future__ import annotations
