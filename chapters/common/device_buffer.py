@@ -10,23 +10,10 @@ and can be captured in a CUDA graph.
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 import torch as th
 
-from chapters.common.cost_buffer import CostReplayBuffer
-
-
-class DeviceBatch(NamedTuple):
-    """One sampled batch, laid out as `CostReplayBufferSamples` (every field (batch, dim))."""
-
-    observations: th.Tensor
-    actions: th.Tensor
-    next_observations: th.Tensor
-    dones: th.Tensor
-    rewards: th.Tensor
-    costs: th.Tensor
+from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSamples
 
 
 class DeviceReplayBuffer:
@@ -130,12 +117,13 @@ class DeviceReplayBuffer:
             envs = th.randint(0, self.n_envs, (batch_size,), device=self.device)
         return rows, envs
 
-    def gather(self, rows: th.Tensor, envs: th.Tensor) -> DeviceBatch:
-        """The transitions at (rows, envs) as a `DeviceBatch`; `dones` exclude time-limit truncations."""
+    def gather(self, rows: th.Tensor, envs: th.Tensor) -> CostReplayBufferSamples:
+        """The transitions at (rows, envs) as `CostReplayBufferSamples` on the device (`dones` without
+        time-limit truncations)."""
         flat = self.data[rows, envs]
         c = self._cols
         dones = flat[:, c["dones"]] * (1 - flat[:, c["timeouts"]])
-        return DeviceBatch(
+        return CostReplayBufferSamples(
             flat[:, c["observations"]],
             flat[:, c["actions"]],
             flat[:, c["next_observations"]],
@@ -144,7 +132,7 @@ class DeviceReplayBuffer:
             flat[:, c["costs"]],
         )
 
-    def sample(self, batch_size: int) -> DeviceBatch:
+    def sample(self, batch_size: int) -> CostReplayBufferSamples:
         """A uniform batch of stored transitions (SB3's `ReplayBuffer.sample` without memory optimisation)."""
         return self.gather(*self.sample_indices(batch_size))
 
@@ -159,4 +147,4 @@ def check_supported(buffer: object) -> None:
         raise ValueError(f"the device buffer needs flat Box observations, got obs_shape {buffer.obs_shape}")
 
 
-__all__ = ["DeviceBatch", "DeviceReplayBuffer", "check_supported"]
+__all__ = ["DeviceReplayBuffer", "check_supported"]
