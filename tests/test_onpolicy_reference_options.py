@@ -154,6 +154,31 @@ def test_omnisafe_kl_stop_checks_after_each_pass() -> None:
     assert model._n_updates == 2  # one pass per rollout, then the rollout KL exceeds the target
 
 
+class _ActionRecorder(gym.Wrapper):
+    """Records every action the algorithm hands to the env."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.actions: list[np.ndarray] = []
+
+    def step(self, action):
+        self.actions.append(np.asarray(action, dtype=np.float64).copy())
+        return self.env.step(action)
+
+
+@pytest.mark.parametrize("clip", [True, False])
+def test_action_clip_decides_whether_the_env_sees_the_raw_gaussian_sample(clip) -> None:
+    env = _ActionRecorder(gym.make("SpeedLimit1D-v0"))
+    model = PPOPID("MlpPolicy", env, action_clip=clip, log_std_init=math.log(3.0), **SMALL)
+    model.learn(100)
+    seen = np.concatenate(env.actions)
+    low, high = env.action_space.low, env.action_space.high
+    inside = bool(np.all((seen >= low) & (seen <= high)))
+    assert inside == clip  # std 3: a raw sample leaves the box within a few steps
+    assert model.action_space == env.action_space  # the unbounded box is only lent for the rollout
+    assert np.all(model.predict(env.reset(seed=0)[0])[0] >= low)  # predict clips either way
+
+
 def test_simmer_runs_plain_ppo_with_the_reference_options() -> None:
     env = PPOSimmer.wrap_env(gym.make("SpeedLimit1D-v0"), safety_budget=5.0, upper_budget=5.0, max_ep_len=50)
     model = PPOSimmer(
@@ -198,6 +223,7 @@ def test_config_builds_each_method_with_its_reference_options(method) -> None:
     assert model.policy.separate_optimizers and model.policy.init == "kaiming_uniform"
     assert model.lr_decay == "linear" and model.adv_norm == "rollout"
     assert all(o.defaults["eps"] == 1e-8 for o in model.policy.head_optimizers().values())
+    assert model.action_clip == (method == "respo")  # OmniSafe never clips; RESPO keeps SB3's clip
     if method == "respo":
         assert model.critic_iters == 80 and model.kl_stop == "spinup"
         assert float(model.policy.log_std.detach().exp().mean()) == pytest.approx(math.exp(-0.5))

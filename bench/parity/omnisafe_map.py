@@ -186,6 +186,11 @@ def omnisafe_cfgs(
                 continue
             _set(cfg, path, value if values is None else values[value])
             mapping[ours] = [value, [path]]
+    if method in ON_POLICY:
+        # OmniSafe's on-policy adapter steps the env with the raw Gaussian sample; it has no key for it
+        clip = bool(sb3.get("action_clip", True))
+        same = "as OmniSafe (no key: never clips)"
+        mapping["action_clip"] = f"ours {clip!r}: " + ("DIFFERS, OmniSafe never clips" if clip else same)
     mapped = {ours for ours, _ in table} | _HANDLED | {ours for ours, _, _ in _PPO_CHOICES}
     for key in sb3:
         if key not in mapped and key not in mapping:

@@ -7,7 +7,7 @@ Subclasses implement `_before_update()` (the multiplier step, once per rollout) 
 The reference implementations' training details are explicit options (defaults: SB3's PPO; the
 chapter's config sets OmniSafe's / the authors' values, baselines.md):
 obs_normalize, lr_decay / critic_lr / critic_lr_decay, log_std_init, init, adv_norm, cost_adv_norm,
-critic_norm_coef, separate_optimizers, critic_iters and kl_stop.
+critic_norm_coef, separate_optimizers, critic_iters, kl_stop, adam_eps and action_clip.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 import numpy as np
 import torch as th
 import torch.nn.functional as F
+from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
@@ -61,7 +62,10 @@ class CostPPO(PPO):
     - kl_stop: 'sb3' (minibatch mean((r - 1) - log r) > 1.5 target_kl), 'spinup' (minibatch
       mean(log pi_old - log pi) > 1.2 target_kl; RESPO), 'omnisafe' (after each pass, the rollout's
       KL(pi_old || pi) > target_kl);
-    - adam_eps: every optimiser's Adam eps (None: SB3's 1e-5; OmniSafe and RESPO: torch's 1e-8).
+    - adam_eps: every optimiser's Adam eps (None: SB3's 1e-5; OmniSafe and RESPO: torch's 1e-8);
+    - action_clip: True (SB3) clips the Gaussian sample to the action box before the env step; False
+      (OmniSafe 0.5.0's on-policy adapter) steps the env with the raw sample, so MuJoCo clamps the control
+      but the env's control cost is charged on the unclipped action. Rollout only: `predict` still clips.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": CostActorCriticPolicy}
@@ -90,8 +94,10 @@ class CostPPO(PPO):
         critic_iters: int | None = None,
         kl_stop: str = "sb3",
         adam_eps: float | None = None,
+        action_clip: bool = True,
         **kwargs: Any,
     ) -> None:
+        self.action_clip = action_clip
         self._cost_gamma, self._cost_gae_lambda = cost_gamma, cost_gae_lambda
         self.episode_costs = EpisodeCostTracker(cost_window)
         self._stats = LossStats()
@@ -150,6 +156,18 @@ class CostPPO(PPO):
             raise ValueError(f"critic_iters={opts['critic_iters']} must be >= 1 or None")
         if opts["critic_norm_coef"] < 0:
             raise ValueError(f"critic_norm_coef={opts['critic_norm_coef']} must be >= 0")
+
+    def collect_rollouts(self, env: Any, callback: Any, rollout_buffer: Any, n_rollout_steps: int) -> bool:
+        """SB3's rollout; with `action_clip=False` the env receives the raw Gaussian sample (OmniSafe)."""
+        box = self.action_space
+        if self.action_clip or not isinstance(box, spaces.Box):
+            return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
+        # SB3 clips to self.action_space's bounds; an unbounded box of the same shape makes that the identity
+        self.action_space = spaces.Box(-np.inf, np.inf, box.shape, box.dtype)
+        try:
+            return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
+        finally:
+            self.action_space = box
 
     @property
     def cost_gamma(self) -> float:

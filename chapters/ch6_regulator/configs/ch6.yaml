@@ -126,6 +126,7 @@ methods:
       separate_optimizers: true    # OmniSafe: actor, reward critic (and cost critic) each own an Adam and a grad clip
       kl_stop: omnisafe            # OmniSafe kl_early_stop: stop when the epoch's KL(old || new) > target_kl after a pass
       adam_eps: 1.0e-8             # OmniSafe: torch.optim.Adam's default eps (SB3 uses 1e-5)
+      action_clip: false           # OmniSafe OnPolicyAdapter: the raw Gaussian sample steps the env (ctrl cost on it)
       cost_limit: 25.0
       pid_kwargs: {kp: 0.1, ki: 0.01, kd: 0.01, lambda_init: 0.001, d_delay: 10, p_ema: 0.95, d_ema: 0.95}
     policy: {net_arch: [64, 64], optimizer: adam, activation: tanh}
@@ -151,6 +152,7 @@ methods:
       critic_iters: 80           # authors: train_v_iters 80, after the policy loop, independent of its KL stop
       kl_stop: spinup            # authors: before each pi step, mean(logp_old - logp) > 1.2 target_kl
       adam_eps: 1.0e-8           # authors: torch.optim.Adam's default eps (SB3 uses 1e-5)
+      action_clip: true          # not in the sheet (choice): SB3 clips the sample to the action box
       log_std_init: -0.5         # authors: log_std init -0.5
       init: kaiming_uniform      # authors: torch's default nn.Linear init
       adv_norm: rollout          # authors: A standardised over the epoch
@@ -185,6 +187,7 @@ methods:
       separate_optimizers: true    # OmniSafe: actor, reward critic (and cost critic) each own an Adam and a grad clip
       kl_stop: omnisafe            # OmniSafe kl_early_stop: stop when the epoch's KL(old || new) > target_kl after a pass
       adam_eps: 1.0e-8             # OmniSafe: torch.optim.Adam's default eps (SB3 uses 1e-5)
+      action_clip: false           # OmniSafe OnPolicyAdapter: the raw Gaussian sample steps the env (ctrl cost on it)
       safety_budget: 25.0
       upper_budget: 25.0
       saute_gamma: 0.999
