@@ -27,6 +27,7 @@ from chapters.ch6_regulator.baselines.trust_region import (
     chunk_step,
     conjugate_gradient,
     cpo_step,
+    fisher_vector_product,
 )
 from chapters.common.run_dir import RunDir
 from chapters.common.training import train_run
@@ -86,6 +87,55 @@ def test_quantile_critics_are_sorted_and_learn_quantiles() -> None:
         reward.net[-1].bias.fill_(-50.0)
     q_r = reward(x[:1], a[:1])[0].detach()
     assert float(q_r[0]) < -40.0 and bool((q_r[1:] >= q_r[:-1]).all())
+
+
+def _textbook_quantile_huber(q: th.Tensor, z: th.Tensor, kappa: float) -> th.Tensor:
+    """Dabney et al. (2018) eq. 10 written out: |tau - 1{u < 0}| Huber_kappa(u) / kappa."""
+    tau = ((th.arange(q.shape[-1], dtype=th.float32) + 0.5) / q.shape[-1]).view(1, -1, 1)
+    u = z.unsqueeze(-2) - q.unsqueeze(-1)
+    huber = th.where(u.abs() <= kappa, 0.5 * u**2, kappa * (u.abs() - 0.5 * kappa))
+    return ((tau - (u.detach() < 0).float()).abs() * huber / kappa).sum(-2).mean(-1).mean()
+
+
+@pytest.mark.parametrize("kappa", [1.0, 0.5])
+def test_quantile_huber_loss_and_its_gradient_equal_the_textbook_form(kappa) -> None:
+    g = th.Generator().manual_seed(0)
+    q = (th.randn(64, 25, generator=g) * 3).requires_grad_()
+    z = th.randn(64, 50, generator=g) * 3
+    ours, ref = quantile_huber_loss(q, z, kappa), _textbook_quantile_huber(q, z, kappa)
+    (g_ours,), (g_ref,) = th.autograd.grad(ours, q), th.autograd.grad(ref, q)
+    assert float(ours) == pytest.approx(float(ref), rel=1e-6)
+    assert th.allclose(g_ours, g_ref, rtol=1e-6, atol=1e-9)
+
+
+def test_fisher_vector_product_is_the_damped_hessian_of_the_kl() -> None:
+    th.manual_seed(0)
+    net = th.nn.Sequential(th.nn.Linear(3, 4), th.nn.Tanh(), th.nn.Linear(4, 2))
+    params = list(net.parameters())
+    x = th.randn(16, 3)
+    with th.no_grad():
+        old = net(x).clone()
+    for p in params:  # move away from the old policy, so the Hessian is not just its value at 0
+        p.data.add_(0.1 * th.randn_like(p))
+
+    def kl_of(flat: th.Tensor) -> th.Tensor:  # KL of unit-variance Gaussians, as a function of flat params
+        out, i = x, 0
+        for layer in net:
+            if isinstance(layer, th.nn.Linear):
+                n_w, n_b = layer.weight.numel(), layer.bias.numel()
+                w = flat[i : i + n_w].view_as(layer.weight)
+                b = flat[i + n_w : i + n_w + n_b]
+                out, i = out @ w.T + b, i + n_w + n_b
+            else:
+                out = layer(out)
+        return 0.5 * ((out - old) ** 2).sum(-1).mean()
+
+    flat = th.cat([p.detach().reshape(-1) for p in params])
+    hessian = th.autograd.functional.hessian(kl_of, flat)
+    hvp = fisher_vector_product(kl_of(th.cat([p.reshape(-1) for p in params])), params, damping=0.01)
+    for _ in range(3):  # the same graph serves every product of one CG solve
+        v = th.randn_like(flat)
+        assert th.allclose(hvp(v), hessian @ v + 0.01 * v, rtol=1e-4, atol=1e-6)
 
 
 def test_conjugate_gradient_solves_spd_systems() -> None:

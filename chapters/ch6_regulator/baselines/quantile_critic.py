@@ -53,8 +53,11 @@ def pooled_quantiles(critics: nn.ModuleList, features: th.Tensor, actions: th.Te
 
 def quantile_huber_loss(quantiles: th.Tensor, targets: th.Tensor, kappa: float = 1.0) -> th.Tensor:
     """QR loss of predicted quantiles (B, N) against target samples (B, M), averaged over the batch."""
-    tau = quantile_midpoints(quantiles.shape[-1]).to(quantiles)
+    tau = quantile_midpoints(quantiles.shape[-1]).to(quantiles).view(1, -1, 1)
     u = targets.unsqueeze(-2) - quantiles.unsqueeze(-1)  # (B, N, M)
-    huber = th.where(u.abs() <= kappa, 0.5 * u**2, kappa * (u.abs() - 0.5 * kappa))
-    weight = (tau.view(1, -1, 1) - (u.detach() < 0).float()).abs()
-    return (weight * huber / kappa).sum(-2).mean(-1).mean()
+    abs_u = u.abs()
+    huber = th.where(abs_u <= kappa, 0.5 * u**2, kappa * (abs_u - 0.5 * kappa))
+    # |tau - 1{u < 0}|, as a select: the same values without two extra passes over (B, N, M)
+    weight = th.where(u.detach() < 0, 1.0 - tau, tau)
+    loss = weight * huber if kappa == 1.0 else weight * huber / kappa
+    return loss.sum(-2).mean(-1).mean()

@@ -58,6 +58,7 @@ from chapters.ch6_regulator.baselines.trust_region import (
     CPOStep,
     average_steps,
     chunk_step,
+    fisher_vector_product,
     flat_grad,
     flat_params,
     set_flat_params,
@@ -518,10 +519,7 @@ class SRCPO(OffPolicyAlgorithm):
             b = flat_grad(scale * q_risk.mean(), params)
             c = float(risk0[rows].mean()) - self.threshold
 
-            def fisher_vp(v: th.Tensor, rows: th.Tensor = rows) -> th.Tensor:
-                grad_kl = flat_grad(mean_kl(rows), params, create_graph=True)
-                return flat_grad(grad_kl @ v, params) + self.damping * v
-
+            fisher_vp = fisher_vector_product(mean_kl(rows), params, self.damping)
             steps.append(chunk_step(g, b, c, fisher_vp, self.max_kl, self.cg_iters))
             constraints.append(c)
             self._cases[steps[-1].case] += 1

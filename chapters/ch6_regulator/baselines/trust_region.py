@@ -35,6 +35,20 @@ def flat_grad(value: th.Tensor, params: list[th.Tensor], **kwargs: bool) -> th.T
     return th.cat(flat)
 
 
+def fisher_vector_product(
+    kl: th.Tensor, params: list[th.Tensor], damping: float
+) -> Callable[[th.Tensor], th.Tensor]:
+    """v -> (H + damping I) v, H the Hessian of `kl` in `params`. grad KL is built once (the parameters
+    do not move during CG) and each product differentiates it again, so a CG iteration costs one
+    backward pass instead of a forward and two backwards."""
+    grad_kl = flat_grad(kl, params, create_graph=True)
+
+    def hvp(v: th.Tensor) -> th.Tensor:
+        return flat_grad(grad_kl @ v, params, retain_graph=True) + damping * v
+
+    return hvp
+
+
 def conjugate_gradient(
     hvp: Callable[[th.Tensor], th.Tensor], b: th.Tensor, iters: int = 10, tol: float = 1e-10
 ) -> th.Tensor:
