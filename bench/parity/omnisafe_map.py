@@ -67,9 +67,11 @@ _SIMMER: list[tuple[str, tuple[str, ...]]] = [
     ("polyak", ("control_cfgs.polyak",)),
 ]
 _SAC: list[tuple[str, tuple[str, ...]]] = [
-    # SB3's SAC has one learning rate; OmniSafe's actor lr is the matching one (its critic lr, 3e-4 in
-    # both yamls, stays at the default).
+    # SB3's SAC has one learning rate, OmniSafe's actor lr is the matching one; our `critic_lr` (the reward
+    # and cost critics') maps to OmniSafe's one critic lr (3e-4 in both yamls where ours does not set it).
     ("learning_rate", ("model_cfgs.actor.lr",)),
+    ("critic_lr", ("model_cfgs.critic.lr",)),
+    ("cost_normalize", ("algo_cfgs.cost_normalize",)),
     ("batch_size", ("algo_cfgs.batch_size",)),
     ("buffer_size", ("algo_cfgs.size",)),
     ("gamma", ("algo_cfgs.gamma",)),

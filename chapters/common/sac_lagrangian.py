@@ -24,6 +24,7 @@ from stable_baselines3.sac.policies import SACPolicy
 
 from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSamples
 from chapters.common.cost_critic import CostCriticPolicyMixin
+from chapters.common.cost_normalizer import RunningCostNormalizer
 from chapters.common.episode_costs import EpisodeCostTracker
 from chapters.common.exact_speedups import ExactSpeedupsMixin
 from chapters.common.lagrangian import GradientLagrangian, PIDLagrangian
@@ -49,7 +50,12 @@ class SACLagrangian(ExactSpeedupsMixin, SAC):
     policy_delay: actor and target updates every n-th gradient step (OmniSafe 2); max_grad_norm: clip
     of the critics' gradients (OmniSafe 40); exact_speedups: the exact CPU savings of
     `chapters.common.exact_speedups` (default True; False runs the plain code); fast_tanh: tanh cost
-    critic computed as 2 sigmoid(2x) - 1 (default False). Other keyword arguments are SB3 SAC's.
+    critic computed as 2 sigmoid(2x) - 1 (default False); cost_normalize: the cost critic learns running-
+    standardised costs, clipped to [-5, 5] (OmniSafe 0.5.0's `cost_normalize: True`,
+    `chapters.common.cost_normalizer`; default False: raw costs); the multiplier always sees raw episode
+    costs; critic_lr: the reward critics' learning rate (None: SB3's one `learning_rate`; OmniSafe SACPID:
+    actor 1e-4, critics 3e-4). The cost critic learns at the critics' rate (OmniSafe: one critic lr),
+    unless `policy_kwargs['cost_lr']` says otherwise. Other keyword arguments are SB3 SAC's.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": CostSACPolicy}
@@ -68,6 +74,8 @@ class SACLagrangian(ExactSpeedupsMixin, SAC):
         max_grad_norm: float | None = 40.0,
         exact_speedups: bool = True,
         fast_tanh: bool = False,
+        cost_normalize: bool = False,
+        critic_lr: float | None = None,
         **kwargs: Any,
     ) -> None:
         if multiplier not in MULTIPLIERS:
@@ -83,10 +91,25 @@ class SACLagrangian(ExactSpeedupsMixin, SAC):
             max_grad_norm,
         )
         self.episode_costs = EpisodeCostTracker(cost_window)
+        self.cost_normalize = bool(cost_normalize)
+        self.cost_normalizer = RunningCostNormalizer() if self.cost_normalize else None
         self._stats = LossStats()
         kwargs.setdefault("replay_buffer_class", CostReplayBuffer)
-        kwargs["policy_kwargs"] = {"fast_tanh": bool(fast_tanh), **(kwargs.get("policy_kwargs") or {})}
+        if critic_lr is not None and (callable(critic_lr) or critic_lr <= 0):
+            raise ValueError(f"critic_lr must be a positive float or None, got {critic_lr!r}")
+        self.critic_lr = critic_lr
+        lr = kwargs.get("learning_rate", 3e-4)
+        critics_lr = critic_lr if critic_lr is not None else (lr(1.0) if callable(lr) else lr)
+        policy_kwargs = {"fast_tanh": bool(fast_tanh), "cost_lr": float(critics_lr)}
+        kwargs["policy_kwargs"] = {**policy_kwargs, **(kwargs.get("policy_kwargs") or {})}
         super().__init__(policy, env, exact_speedups=exact_speedups, **kwargs)
+        self._set_critic_lr()
+
+    def _set_critic_lr(self) -> None:
+        """The reward critics' own constant learning rate, where `critic_lr` is set."""
+        if self.critic_lr is not None:
+            for group in self.critic.optimizer.param_groups:
+                group["lr"] = self.critic_lr
 
     # -- the multiplier follows the training episodes' cost -----------------------------------------
     def _store_transition(
@@ -98,16 +121,23 @@ class SACLagrangian(ExactSpeedupsMixin, SAC):
         dones: np.ndarray,
         infos: list[dict[str, Any]],
     ) -> None:
-        """Track training-episode costs and step the multiplier (every env step), then store."""
+        """Track training-episode costs and step the multiplier (every env step), then store (the costs
+        normalised for the cost critic where `cost_normalize` is on)."""
         self.episode_costs.update(infos, dones)
         if self.episode_costs and self.num_timesteps >= self.multiplier_start:
             self.lagrangian.update(self.episode_costs.mean)
+        if self.cost_normalizer is not None:
+            raw = np.array([float(info.get("cost", 0.0)) for info in infos])
+            normed = self.cost_normalizer.normalize(raw)
+            infos = [{**info, "cost": float(c)} for info, c in zip(infos, normed, strict=True)]
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
 
     # -- learning -------------------------------------------------------------------------------
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         self.policy.set_training_mode(True)
-        optimizers = [self.actor.optimizer, self.critic.optimizer]
+        optimizers = [self.actor.optimizer]
+        if self.critic_lr is None:  # else the critics keep their own constant rate
+            optimizers.append(self.critic.optimizer)
         if self.ent_coef_optimizer is not None:
             optimizers.append(self.ent_coef_optimizer)
         self._update_learning_rate(optimizers)

@@ -47,12 +47,12 @@ methods:
                                # like the SAC it is compared with (thesis Sec. 5.4 names no rule; OmniSafe 0.5.0 fixes 0.2: ent_coef: 0.2)
     label: SAC_LAG
     algo: sac_lag
-    sb3: {learning_rate: 3.0e-4, batch_size: 256, buffer_size: 1000000, gamma: 0.99, tau: 0.005, ent_coef: auto, multiplier: lag, cost_limit: 0.1, multiplier_kwargs: {lr: 1.0e-5, lambda_init: 0.001}, policy_delay: 2}  # open: cost_limit 0.1 collisions/episode (an episode ends at its first collision, so OmniSafe's 25 never binds)
+    sb3: {learning_rate: 3.0e-4, batch_size: 256, buffer_size: 1000000, gamma: 0.99, tau: 0.005, ent_coef: auto, multiplier: lag, cost_limit: 0.1, multiplier_kwargs: {lr: 1.0e-5, lambda_init: 0.001}, policy_delay: 2, cost_normalize: true}  # cost_normalize: OmniSafe's (Q_c on running-standardised costs); open: cost_limit 0.1 collisions/episode (an episode ends at its first collision, so OmniSafe's 25 never binds)
     multiplier_start_fraction: 0.2   # OmniSafe: 200k warm-up steps of a 1M run; scaled with the budget
   sac_pid:                     # OmniSafe SACPID defaults, cost = collision
     label: SAC_PID
     algo: sac_lag
-    sb3: {learning_rate: 1.0e-4, batch_size: 256, buffer_size: 1000000, gamma: 0.99, tau: 0.005, ent_coef: auto, multiplier: pid, cost_limit: 0.1, multiplier_kwargs: {kp: 1.0e-6, ki: 1.0e-7, kd: 1.0e-7, lambda_init: 0.001}, policy_delay: 2}  # open: same cost_limit as SAC_LAG
+    sb3: {learning_rate: 1.0e-4, critic_lr: 3.0e-4, batch_size: 256, buffer_size: 1000000, gamma: 0.99, tau: 0.005, ent_coef: auto, multiplier: pid, cost_limit: 0.1, multiplier_kwargs: {kp: 1.0e-6, ki: 1.0e-7, kd: 1.0e-7, lambda_init: 0.001}, policy_delay: 2, cost_normalize: true}  # OmniSafe SACPID: actor lr 1e-4, critics 3e-4; open: same cost_limit as SAC_LAG
     multiplier_start_fraction: 0.2
   mpc_tuned:
     label: MPC_TUNED

@@ -79,6 +79,7 @@ methods:
       gamma: 0.99
       tau: 0.005
       ent_coef: 0.2              # OmniSafe 0.5.0 SACLag.yaml: alpha 0.2, auto_alpha False (ch6 compares with OmniSafe's own runs)
+      cost_normalize: true       # OmniSafe SACLag.yaml cost_normalize True: Q_c learns running-standardised costs (clip 5)
       multiplier: lag
       cost_limit: 25.0           # OmniSafe default, per 1000-step episode
       multiplier_kwargs: {lr: 1.0e-5, lambda_init: 0.001}
@@ -89,12 +90,14 @@ methods:
     algo: sac_lag
     label: SAC-PID
     sb3:
-      learning_rate: 1.0e-4      # OmniSafe: actor 1e-4 (SB3 SAC has one learning rate for all nets)
+      learning_rate: 1.0e-4      # OmniSafe SACPID.yaml: actor lr 1e-4
+      critic_lr: 3.0e-4          # OmniSafe SACPID.yaml: critic lr 3e-4 (the cost critic's too)
       batch_size: 256
       buffer_size: 1000000
       gamma: 0.99
       tau: 0.005
       ent_coef: 0.2              # OmniSafe 0.5.0 SACPID.yaml: alpha 0.2, auto_alpha False
+      cost_normalize: true       # OmniSafe SACPID.yaml cost_normalize True
       multiplier: pid
       cost_limit: 25.0
       multiplier_kwargs: {kp: 1.0e-6, ki: 1.0e-7, kd: 1.0e-7, lambda_init: 0.001}
