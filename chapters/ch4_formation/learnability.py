@@ -1,0 +1,109 @@
+"""Does a chapter-4 training run visibly learn? Windowed episode statistics of `train.csv` (issue 18).
+
+"Visibly learns" (the issue's criterion) means fewer stuck or collision endings and a falling formation
+error. Both are compared between the first and the last `frac` of a run's episodes, each difference
+with a 95 % bootstrap interval over episodes (pooled over the runs given, e.g. the seeds):
+
+    python -m chapters.ch4_formation.learnability RUN1/train.csv [RUN2/train.csv ...] \
+        [--window 2000] [--frac 0.25] [--out learnability.json]
+
+It prints one row per `window` env steps (episodes ending in it: rate of stuck and collision endings,
+goals per episode, mean formation error, mean return) and the verdict: `learns` when both the bad-ending
+rate and the formation error fall with intervals excluding 0, `not visible` otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+METRICS = ("bad_ending", "formation_error")  # lower is better for both
+
+
+def load_episodes(paths: list[str | Path]) -> pd.DataFrame:
+    """The episode rows of one or more ch4 `train.csv`, with `run` (the file's index) and `bad_ending`."""
+    frames = []
+    for i, path in enumerate(paths):
+        df = pd.read_csv(path)
+        missing = {"step", "collision", "stuck", "formation_error", "goals", "return"} - set(df.columns)
+        if missing:
+            raise ValueError(f"{path} is not a chapter-4 train.csv: missing columns {sorted(missing)}")
+        frames.append(df.assign(run=i))
+    out = pd.concat(frames, ignore_index=True)
+    return out.assign(bad_ending=((out["collision"] > 0) | (out["stuck"] > 0)).astype(float))
+
+
+def windows(episodes: pd.DataFrame, window: int) -> pd.DataFrame:
+    """Per `window` env steps: episodes ending there, bad-ending rate, goals, formation error, return."""
+    if window < 1:
+        raise ValueError(f"window must be >= 1 env step, got {window}")
+    w = episodes.assign(window_end=((episodes["step"] - 1) // window + 1) * window)
+    return (
+        w.groupby("window_end")
+        .agg(
+            episodes=("step", "size"),
+            bad_ending=("bad_ending", "mean"),
+            collision=("collision", "mean"),
+            stuck=("stuck", "mean"),
+            goals=("goals", "mean"),
+            formation_error=("formation_error", "mean"),
+            episode_return=("return", "mean"),
+        )
+        .reset_index()
+    )
+
+
+def _diff_interval(first: np.ndarray, last: np.ndarray, n_boot: int, seed: int) -> tuple[float, float, float]:
+    """mean(last) - mean(first) and its 95 % percentile bootstrap interval (episodes resampled)."""
+    rng = np.random.default_rng(seed)
+    a = rng.choice(first, (n_boot, len(first))).mean(1)
+    b = rng.choice(last, (n_boot, len(last))).mean(1)
+    lo, hi = np.percentile(b - a, [2.5, 97.5])
+    return float(last.mean() - first.mean()), float(lo), float(hi)
+
+
+def verdict(episodes: pd.DataFrame, frac: float = 0.25, n_boot: int = 2000, seed: int = 0) -> dict:
+    """First vs last `frac` of each run's episodes (pooled over runs): differences with intervals."""
+    if not 0 < frac <= 0.5:
+        raise ValueError(f"frac must lie in (0, 0.5], got {frac}")
+    parts: dict[str, list[pd.DataFrame]] = {"first": [], "last": []}
+    for _, run in episodes.sort_values("step").groupby("run"):
+        k = max(1, round(frac * len(run)))
+        if len(run) < 2 * k:
+            continue
+        parts["first"].append(run.iloc[:k])
+        parts["last"].append(run.iloc[-k:])
+    if not parts["first"]:
+        return {"verdict": "undetermined", "reason": "fewer than 2 episodes per run"}
+    first, last = pd.concat(parts["first"]), pd.concat(parts["last"])
+    out: dict = {"episodes_first": len(first), "episodes_last": len(last), "frac": frac}
+    falls = []
+    for m in METRICS:
+        d, lo, hi = _diff_interval(first[m].to_numpy(float), last[m].to_numpy(float), n_boot, seed)
+        out[m] = {"first": float(first[m].mean()), "last": float(last[m].mean()), "diff": d, "ci95": [lo, hi]}
+        falls.append(hi < 0)
+    out["verdict"] = "learns" if all(falls) else "not visible"
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("csv", nargs="+", help="chapter-4 train.csv files (one per seed)")
+    p.add_argument("--window", type=int, default=2000, help="env steps per table row")
+    p.add_argument("--frac", type=float, default=0.25, help="share of each run's episodes compared")
+    p.add_argument("--out", default=None, help="write the windows and the verdict as JSON")
+    args = p.parse_args(argv)
+    episodes = load_episodes(args.csv)
+    table, result = windows(episodes, args.window), verdict(episodes, args.frac)
+    print(table.to_string(index=False, float_format=lambda x: f"{x:.3f}"))
+    print(json.dumps(result, indent=1))
+    if args.out:
+        Path(args.out).write_text(json.dumps({"windows": table.to_dict("records"), **result}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
