@@ -179,6 +179,95 @@ def test_action_clip_decides_whether_the_env_sees_the_raw_gaussian_sample(clip) 
     assert np.all(model.predict(env.reset(seed=0)[0])[0] >= low)  # predict clips either way
 
 
+class _OmniSafeNormalizer:
+    """OmniSafe 0.5.0's `Normalizer` written out (float64): push, then normalise; raw at count <= 1."""
+
+    def __init__(self) -> None:
+        self.n, self.mean, self.sumsq = 0, None, None
+
+    def normalize(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, np.float64).reshape(len(x), -1)
+        m, sq = x.mean(0), ((x - x.mean(0)) ** 2).sum(0)
+        if self.n == 0:
+            self.n, self.mean, self.sumsq = len(x), m, sq
+        else:
+            total = self.n + len(x)
+            d = m - self.mean
+            self.mean = self.mean + d * len(x) / total
+            self.sumsq = self.sumsq + sq + d**2 * self.n * len(x) / total
+            self.n = total
+        if self.n <= 1:
+            return x
+        std = np.maximum(np.sqrt(self.sumsq / (self.n - 1)), 1e-2)
+        return np.clip((x - self.mean) / std, -5, 5)
+
+
+def test_step_normaliser_reproduces_omnisafe_obs_normalize() -> None:
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from chapters.ch6_regulator.baselines.obs_norm import OMNISAFE_OBS_NORM, OmniSafeObsNormalize
+
+    venv = DummyVecEnv([lambda: gym.make("SpeedLimit1D-v0", max_episode_steps=30)])
+    ext = RunningNormExtractor(venv.observation_space, **OMNISAFE_OBS_NORM)
+    env, ref = OmniSafeObsNormalize(venv, ext), _OmniSafeNormalizer()
+    venv.seed(0)
+    first = env.reset()
+    np.testing.assert_array_equal(first, env.raw_obs)  # one observation: raw, as OmniSafe
+    np.testing.assert_allclose(first, ref.normalize(env.raw_obs), atol=1e-5)
+    rng, ends = np.random.default_rng(0), 0
+    for _ in range(100):
+        obs, _, dones, infos = env.step(rng.uniform(-1, 1, (1, 1)).astype(np.float32))
+        if dones[0]:  # OmniSafe: the final observation is pushed first, then the reset observation
+            ends += 1
+            final = ref.normalize(infos[0]["original_terminal_observation"][None])[0]
+            np.testing.assert_allclose(infos[0]["terminal_observation"], final, atol=1e-5)
+        np.testing.assert_allclose(obs, ref.normalize(infos[0]["original_obs"][None]), atol=1e-5)
+    assert ends >= 3 and float(ext.count) == ref.n
+
+
+def test_step_mode_stores_the_normalised_observations_the_policy_saw(monkeypatch, tmp_path) -> None:
+    model = _pid(obs_normalize=True, obs_norm_update="step", init="kaiming_uniform")
+    ext = model.policy.features_extractor
+    checked = []
+    orig = model.train
+
+    def check() -> None:  # before any update: the rollout's log-probs are reproduced from the buffer
+        buf = model.rollout_buffer
+        obs = th.as_tensor(buf.observations.reshape(-1, *buf.obs_shape))
+        acts = th.as_tensor(buf.actions.reshape(-1, buf.action_dim))
+        with th.no_grad():
+            _, log_prob, _ = model.policy.evaluate_actions(obs, acts)
+        np.testing.assert_allclose(log_prob.numpy(), buf.log_probs.reshape(-1), rtol=1e-5, atol=1e-6)
+        assert np.abs(buf.observations).max() <= 5.0 and ext.upstream
+        checked.append(float(ext.count))
+        orig()
+
+    monkeypatch.setattr(model, "train", check)
+    model.learn(200)
+    assert len(checked) == 2 and checked[1] > checked[0] >= 100 and not ext.upstream
+    raw = np.array([[0.3, 0.7]], np.float32)
+    normed = ((th.as_tensor(raw) - ext.mean) / th.sqrt(ext.var).clamp_min(1e-2)).clamp(-5, 5)
+    with th.no_grad():
+        ext.upstream = True  # feed the normalised input directly
+        direct = model.policy.get_distribution(normed).get_actions(deterministic=True).numpy()
+        ext.upstream = False
+    box = model.action_space
+    np.testing.assert_allclose(
+        model.predict(raw, deterministic=True)[0], np.clip(direct, box.low, box.high), atol=1e-6
+    )
+    monkeypatch.undo()  # the recorded train() is no part of the model to save
+    model.save(tmp_path / "m.zip")
+    loaded = PPOPID.load(tmp_path / "m.zip")
+    assert float(loaded.policy.features_extractor.count) == float(ext.count)
+    np.testing.assert_allclose(
+        loaded.predict(raw, deterministic=True)[0], model.predict(raw, deterministic=True)[0]
+    )
+    with pytest.raises(ValueError, match="obs_norm_update='step' needs obs_normalize"):
+        _pid(obs_norm_update="step")
+    with pytest.raises(ValueError, match=r"obs_norm_update.*rollout, step"):
+        _pid(obs_normalize=True, obs_norm_update="epoch")
+
+
 def test_simmer_runs_plain_ppo_with_the_reference_options() -> None:
     env = PPOSimmer.wrap_env(gym.make("SpeedLimit1D-v0"), safety_budget=5.0, upper_budget=5.0, max_ep_len=50)
     model = PPOSimmer(
@@ -229,4 +318,8 @@ def test_config_builds_each_method_with_its_reference_options(method) -> None:
         assert float(model.policy.log_std.detach().exp().mean()) == pytest.approx(math.exp(-0.5))
     else:
         assert isinstance(model.policy.features_extractor, RunningNormExtractor)
+        assert model.obs_norm_update == "step" and model.action_clip is False
+        assert model.policy.features_extractor.n_norm == model.observation_space.shape[0] - (
+            1 if method == "simmer" else 0
+        )  # OmniSafe leaves the Saute state out of its normaliser
         assert model.critic_norm_coef == 0.001 and model.kl_stop == "omnisafe"

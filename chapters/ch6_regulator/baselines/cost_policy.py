@@ -110,6 +110,18 @@ class CostActorCriticPolicy(ActorCriticPolicy):
             "separate_optimizers": self.separate_optimizers,
         }
 
+    def predict(self, *args: Any, **kwargs: Any) -> Any:
+        """SB3's predict on raw observations: an extractor normalising upstream for training
+        (`OmniSafeObsNormalize`) normalises here itself, so evaluation inside `learn` sees what it would."""
+        ext = self.features_extractor
+        if not getattr(ext, "upstream", False):
+            return super().predict(*args, **kwargs)
+        ext.upstream = False
+        try:
+            return super().predict(*args, **kwargs)
+        finally:
+            ext.upstream = True
+
     def predict_cost_values(self, obs: th.Tensor) -> th.Tensor:
         assert self.cost_value_net is not None, "policy built with cost_critic=False"
         return self.cost_value_net(self.extract_features(obs, self.vf_features_extractor)).flatten()

@@ -7,7 +7,7 @@ Subclasses implement `_before_update()` (the multiplier step, once per rollout) 
 The reference implementations' training details are explicit options (defaults: SB3's PPO; the
 chapter's config sets OmniSafe's / the authors' values, baselines.md):
 obs_normalize, lr_decay / critic_lr / critic_lr_decay, log_std_init, init, adv_norm, cost_adv_norm,
-critic_norm_coef, separate_optimizers, critic_iters, kl_stop, adam_eps and action_clip.
+critic_norm_coef, separate_optimizers, critic_iters, kl_stop, adam_eps, action_clip and obs_norm_update.
 """
 
 from __future__ import annotations
@@ -25,7 +25,11 @@ from stable_baselines3.common.utils import ConstantSchedule, LinearSchedule
 
 from chapters.ch6_regulator.baselines.cost_policy import INITS, CostActorCriticPolicy
 from chapters.ch6_regulator.baselines.cost_rollout_buffer import CostRolloutBuffer, CostRolloutSamples
-from chapters.ch6_regulator.baselines.obs_norm import OMNISAFE_OBS_NORM, RunningNormExtractor
+from chapters.ch6_regulator.baselines.obs_norm import (
+    OMNISAFE_OBS_NORM,
+    OmniSafeObsNormalize,
+    RunningNormExtractor,
+)
 from chapters.common.config import check_choice
 from chapters.common.episode_costs import EpisodeCostTracker
 from chapters.common.gae import gae
@@ -35,6 +39,7 @@ LR_DECAYS = ("constant", "linear")
 ADV_NORMS = ("minibatch", "rollout", "none")
 COST_ADV_NORMS = ("center", "standardize", "none")
 KL_STOPS = ("sb3", "spinup", "omnisafe")
+OBS_NORM_UPDATES = ("rollout", "step")
 
 
 def _schedule(base: float, decay: str) -> Schedule:
@@ -65,12 +70,19 @@ class CostPPO(PPO):
     - adam_eps: every optimiser's Adam eps (None: SB3's 1e-5; OmniSafe and RESPO: torch's 1e-8);
     - action_clip: True (SB3) clips the Gaussian sample to the action box before the env step; False
       (OmniSafe 0.5.0's on-policy adapter) steps the env with the raw sample, so MuJoCo clamps the control
-      but the env's control cost is charged on the unclipped action. Rollout only: `predict` still clips.
+      but the env's control cost is charged on the unclipped action. Rollout only: `predict` still clips;
+    - obs_norm_update: 'rollout' (the normaliser merges each rollout after the update that used it, so a
+      rollout and its update see one normalisation) | 'step' (OmniSafe's `ObsNormalize`: the training env
+      pushes every observation into the statistics, then normalises it, and the rollout stores the
+      normalised observation; `OmniSafeObsNormalize`). Either way `predict` normalises with the
+      statistics as they are and never moves them.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": CostActorCriticPolicy}
     LOSS_KEYS: tuple[str, ...] = ("policy_loss", "value_loss", "cost_value_loss")
     USE_COST: ClassVar[bool] = True  # False: no cost head, no cost targets (SIMMER is plain PPO)
+    #: trailing observation entries the normaliser leaves as they are (SIMMER: the Saute budget state)
+    OBS_PASSTHROUGH: ClassVar[int] = 0
     #: critic head -> the LOSS_KEYS entry its loss is logged under
     CRITIC_LOSS_KEYS: ClassVar[dict[str, str]] = {"vf": "value_loss", "cost_vf": "cost_value_loss"}
 
@@ -95,9 +107,10 @@ class CostPPO(PPO):
         kl_stop: str = "sb3",
         adam_eps: float | None = None,
         action_clip: bool = True,
+        obs_norm_update: str = "rollout",
         **kwargs: Any,
     ) -> None:
-        self.action_clip = action_clip
+        self.action_clip, self.obs_norm_update = action_clip, obs_norm_update
         self._cost_gamma, self._cost_gae_lambda = cost_gamma, cost_gae_lambda
         self.episode_costs = EpisodeCostTracker(cost_window)
         self._stats = LossStats()
@@ -120,7 +133,8 @@ class CostPPO(PPO):
             extra |= {"optimizer_kwargs": {"eps": adam_eps}}
         if obs_normalize:
             extra |= {"features_extractor_class": RunningNormExtractor}
-            extra |= {"features_extractor_kwargs": dict(OMNISAFE_OBS_NORM)}
+            norm_kwargs = {**OMNISAFE_OBS_NORM, "n_passthrough": self.OBS_PASSTHROUGH}
+            extra |= {"features_extractor_kwargs": norm_kwargs}
         user = kwargs.get("policy_kwargs") or {}
         clash = sorted(set(user) & set(extra))
         if clash:
@@ -136,6 +150,13 @@ class CostPPO(PPO):
         check_choice(opts["init"], INITS, "init")
         check_choice(opts["cost_adv_norm"], COST_ADV_NORMS, "cost_adv_norm")
         check_choice(opts["kl_stop"], KL_STOPS, "kl_stop")
+        check_choice(opts["obs_norm_update"], OBS_NORM_UPDATES, "obs_norm_update")
+        if opts["obs_norm_update"] == "step" and not opts["obs_normalize"]:
+            raise ValueError("obs_norm_update='step' needs obs_normalize=True (valid with False: 'rollout')")
+        if opts["obs_norm_update"] == "step" and not (kwargs.get("policy_kwargs") or {}).get(
+            "share_features_extractor", True
+        ):
+            raise ValueError("obs_norm_update='step' needs share_features_extractor=True (one normaliser)")
         if opts["adv_norm"] is not None:
             check_choice(opts["adv_norm"], ADV_NORMS, "adv_norm")
             if "normalize_advantage" in kwargs:
@@ -156,6 +177,30 @@ class CostPPO(PPO):
             raise ValueError(f"critic_iters={opts['critic_iters']} must be >= 1 or None")
         if opts["critic_norm_coef"] < 0:
             raise ValueError(f"critic_norm_coef={opts['critic_norm_coef']} must be >= 0")
+
+    # -- OmniSafe's per-step observation normalisation (obs_norm_update='step') ----------------------
+    @property
+    def _normalizes_upstream(self) -> bool:
+        return self.obs_normalize and self.obs_norm_update == "step"
+
+    def _setup_learn(self, total_timesteps: int, *args: Any, **kwargs: Any) -> Any:
+        """Put `OmniSafeObsNormalize` in front of the training env (before SB3 resets it)."""
+        wrapped = isinstance(self.env, OmniSafeObsNormalize)
+        if self._normalizes_upstream and self.env is not None and not wrapped:
+            self.env = OmniSafeObsNormalize(self.env, self.policy.features_extractor)
+        return super()._setup_learn(total_timesteps, *args, **kwargs)
+
+    def learn(self, *args: Any, **kwargs: Any) -> Any:
+        """SB3's learn; with per-step normalisation the policy takes the training env's normalised
+        observations as they are (rollout, update, bootstraps), while `predict` still normalises."""
+        if not self._normalizes_upstream:
+            return super().learn(*args, **kwargs)
+        extractor = self.policy.features_extractor
+        extractor.upstream = True
+        try:
+            return super().learn(*args, **kwargs)
+        finally:
+            extractor.upstream = False
 
     def collect_rollouts(self, env: Any, callback: Any, rollout_buffer: Any, n_rollout_steps: int) -> bool:
         """SB3's rollout; with `action_clip=False` the env receives the raw Gaussian sample (OmniSafe)."""
@@ -344,7 +389,7 @@ class CostPPO(PPO):
             for batch in self.rollout_buffer.get(self.batch_size):
                 self._step(None, self._critic_losses(batch, None))
         self._set_learning_rates(end)  # after the update, as the references' scheduler.step()
-        if self.obs_normalize:
+        if self.obs_normalize and not self._normalizes_upstream:
             self._update_obs_statistics()
 
     def _update_obs_statistics(self) -> None:
@@ -378,6 +423,7 @@ class CostPPO(PPO):
 
 __all__ = [
     "LR_DECAYS",
+    "OBS_NORM_UPDATES",
     "CostActorCriticPolicy",
     "CostPPO",
     "CostRolloutBuffer",

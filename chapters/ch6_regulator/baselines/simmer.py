@@ -69,6 +69,7 @@ class PPOSimmer(CostPPO):
     """
 
     USE_COST = False  # plain PPO on the Saute reward: no cost head, no cost advantages
+    OBS_PASSTHROUGH = 1  # OmniSafe appends the Saute state after its ObsNormalize: never normalised
     LOSS_KEYS = ("policy_loss", "value_loss")
 
     def __init__(

@@ -119,6 +119,7 @@ methods:
       max_grad_norm: 40.0
       ent_coef: 0.0
       obs_normalize: true          # OmniSafe obs_normalize True: running mean/std, clip 5, saved with the policy
+      obs_norm_update: step        # OmniSafe ObsNormalize: every observation updates the statistics, then is normalised
       lr_decay: linear             # OmniSafe linear_lr_decay True: the actor's lr decays linearly to 0
       critic_lr_decay: constant    # OmniSafe: the critics' Adam has no scheduler (lr 3e-4 throughout)
       log_std_init: 0.0            # OmniSafe: log_std = 0 (std 1); std_range [0.5, 0.1] unused (exploration_noise_anneal False)
@@ -181,6 +182,7 @@ methods:
       max_grad_norm: 40.0
       ent_coef: 0.0
       obs_normalize: true          # OmniSafe obs_normalize True: running mean/std, clip 5, saved with the policy
+      obs_norm_update: step        # OmniSafe ObsNormalize: every observation updates the statistics, then is normalised
       lr_decay: linear             # OmniSafe linear_lr_decay True: the actor's lr decays linearly to 0
       critic_lr_decay: constant    # OmniSafe: the critics' Adam has no scheduler (lr 3e-4 throughout)
       log_std_init: 0.0            # OmniSafe: log_std = 0 (std 1); std_range [0.5, 0.1] unused (exploration_noise_anneal False)
