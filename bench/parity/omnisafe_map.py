@@ -193,6 +193,10 @@ def omnisafe_cfgs(
         clip = bool(sb3.get("action_clip", True))
         same = "as OmniSafe (no key: never clips)"
         mapping["action_clip"] = f"ours {clip!r}: " + ("DIFFERS, OmniSafe never clips" if clip else same)
+        if sb3.get("obs_normalize"):  # OmniSafe's ObsNormalize always updates at every env step
+            rule = sb3.get("obs_norm_update", "rollout")
+            note = "as OmniSafe (every env step)" if rule == "step" else "DIFFERS: OmniSafe, every step"
+            mapping["obs_norm_update"] = f"ours {rule!r}: {note}"
     mapped = {ours for ours, _ in table} | _HANDLED | {ours for ours, _, _ in _PPO_CHOICES}
     for key in sb3:
         if key not in mapped and key not in mapping:
