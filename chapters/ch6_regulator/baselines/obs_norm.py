@@ -60,6 +60,10 @@ class RunningNormExtractor(BaseFeaturesExtractor):
         x = obs.flatten(1).float()
         if self.upstream or (self.identity_until_update and float(self.count) <= 1.0):
             return x
+        return self.standardize(x)
+
+    def standardize(self, x: th.Tensor) -> th.Tensor:
+        """(x - mean) / max(sqrt(var + eps), std_floor), clipped; the passthrough columns unchanged."""
         std = th.sqrt(self.var + self.eps).clamp_min(self.std_floor)
         head = ((x[:, : self.n_norm] - self.mean) / std).clamp(-self.clip, self.clip)
         return th.cat([head, x[:, self.n_norm :]], 1)
@@ -114,9 +118,7 @@ class OmniSafeObsNormalize(VecEnvWrapper):
         if float(ext.count) <= 1.0:
             return obs
         x = th.as_tensor(obs, dtype=th.float32, device=ext.mean.device).flatten(1)
-        std = th.sqrt(ext.var + ext.eps).clamp_min(ext.std_floor)
-        head = ((x[:, : ext.n_norm] - ext.mean) / std).clamp(-ext.clip, ext.clip)
-        out = th.cat([head, x[:, ext.n_norm :]], 1).cpu().numpy()
+        out = ext.standardize(x).cpu().numpy()
         return out.reshape(obs.shape).astype(obs.dtype, copy=False)
 
     def reset(self) -> Any:
