@@ -71,6 +71,20 @@ def test_verdict_within_outside_and_undetermined():
     one_ref_seed = curves.summarize(_runs([(100.0, 10.0)], ref[:1]))
     assert one_ref_seed["within"] == {"episode_return": None, "episode_cost": None}
     assert one_ref_seed["within_reference_spread"] == "undetermined"
+    assert one_ref_seed["difference"]["episode_return"]["includes_zero"] is None
+
+
+def test_mean_difference_interval():
+    ref = [(90.0, 5.0), (110.0, 15.0), (100.0, 10.0)]
+    same = curves.summarize(_runs([(95.0, 10.0), (105.0, 10.0), (100.0, 10.0)], ref))["difference"]
+    assert same["episode_return"]["mean"] == pytest.approx(0.0)
+    assert same["episode_return"]["includes_zero"] is True
+    assert same["episode_return"]["lo"] < 0.0 < same["episode_return"]["hi"]
+    higher = curves.summarize(_runs([(195.0, 10.0), (205.0, 10.0), (200.0, 10.0)], ref))
+    ret, sides = higher["difference"]["episode_return"], higher["sides"]
+    gap = sides["ours"]["episode_return"]["mean"] - sides["reference"]["episode_return"]["mean"]
+    assert gap > 50.0 and ret["mean"] == pytest.approx(gap) and ret["includes_zero"] is False
+    assert 0.0 < ret["lo"] <= ret["mean"] <= ret["hi"]
 
 
 def test_side_band_and_plot(tmp_path):

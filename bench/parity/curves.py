@@ -114,7 +114,38 @@ def summarize(rows: list[Row], frac: float = 0.1) -> dict[str, Any]:
         overall = "no"
     else:
         overall = "undetermined"
-    return {"final_window_frac": frac, "sides": sides, "within": verdict, "within_reference_spread": overall}
+    difference = {m: mean_difference(fw, m) for m in METRICS}
+    return {
+        "final_window_frac": frac,
+        "sides": sides,
+        "within": verdict,
+        "within_reference_spread": overall,
+        "difference": difference,
+    }
+
+
+def mean_difference(
+    fw: dict[str, dict[int, dict[str, float]]], metric: str, n_boot: int = 10_000, seed: int = 0
+) -> dict[str, Any]:
+    """Ours' seed mean minus the reference's, with a 95 % percentile bootstrap interval (seeds resampled
+    within each side) and whether it includes 0.  The min-max verdict asks whether ours looks like one
+    more reference seed; this asks whether the two sides' means are told apart at this many seeds
+    (with 3 seeds a side the interval is coarse: it is reported beside the verdict, not instead of it)."""
+    vals = {
+        side: np.array([v[metric] for v in fw.get(side, {}).values() if not math.isnan(v[metric])])
+        for side in SIDES
+    }
+    if min(len(v) for v in vals.values()) < 2:
+        return {"mean": math.nan, "lo": math.nan, "hi": math.nan, "includes_zero": None}
+    rng = np.random.default_rng(seed)
+    boot = [rng.choice(v, (n_boot, len(v))).mean(1) for v in (vals["ours"], vals["reference"])]
+    lo, hi = np.percentile(boot[0] - boot[1], [2.5, 97.5])
+    return {
+        "mean": float(vals["ours"].mean() - vals["reference"].mean()),
+        "lo": float(lo),
+        "hi": float(hi),
+        "includes_zero": bool(lo <= 0.0 <= hi),
+    }
 
 
 def side_band(
