@@ -201,3 +201,69 @@ def test_budget_file_is_a_valid_workflow_budget(tmp_path):
     assert budget.eval_every % budget.log_every == 0
     assert parse_task("SafetyHalfCheetahVelocity-v1") == ("HalfCheetah", "v1")
     assert parse_task("Ant") == ("Ant", "v1")
+
+
+def test_update_parity_summary_counts_passes_per_side():
+    from bench.parity.update_parity import summarize
+
+    rows = [
+        {"side": side, "shuffle": s, "pass": i, "kl": kl * i, "policy_std": 0.98}
+        for side, kl in (("ours", 0.001), ("reference", 0.002))
+        for s in range(2)
+        for i in range(1, 41)
+    ]
+    out = summarize(rows, target_kl=0.02)
+    assert out["ours"]["first_pass_above_target"] == [21, 21]  # 0.001 * 21 > 0.02
+    assert out["reference"]["first_pass_above_target"] == [11, 11]
+    assert out["ours"]["kl_after_pass"]["40"] == [0.04, 0.04]
+    assert out["reference"]["policy_std_after"] == [0.98]
+
+
+def test_update_parity_weight_map_covers_the_ppo_pid_policy():
+    """Every trainable tensor of our PPO-PID policy has an OmniSafe name (a rename would silently skip it)."""
+    from bench.parity.update_parity import WEIGHT_MAP
+    from chapters.ch6_regulator.config import DEFAULT_CONFIG, load_config, resolve_method
+    from chapters.ch6_regulator.methods import ALGOS, build_model, prepare_env
+    from chapters.ch6_regulator.tasks import make_task_env
+    from chapters.common.budget import Budget
+
+    cfg = load_config(DEFAULT_CONFIG)
+    method = resolve_method(cfg, "ppo_pid", "HalfCheetah", None, {}, ALGOS)
+    env = prepare_env(method, make_task_env("HalfCheetah", "v1", None, 0.0, cfg.task_settings("HalfCheetah")))
+    budget = Budget(
+        total_timesteps=4096,
+        seeds=[0],
+        learning_starts=0,
+        log_every=2048,
+        eval_every=2048,
+        eval_episodes=1,
+        checkpoint_every=4096,
+    )
+    model = build_model(method, env, 0, budget, "cpu")
+    trainable = {n for n, p in model.policy.named_parameters() if p.requires_grad}
+    assert trainable == set(WEIGHT_MAP)
+    assert len(set(WEIGHT_MAP.values())) == len(WEIGHT_MAP)
+
+
+def test_rollout_parity_epoch_stats(tmp_path):
+    from bench.parity.rollout_parity import epoch_stats
+
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(64, 3)).astype(np.float32)
+    obs[0, 0] = 5.0  # one clipped entry of 192
+    target = rng.normal(size=64)
+    arrays = {
+        "obs_0": obs,
+        "act_0": np.ones((64, 2)),
+        "logp_0": -np.ones(64),
+        "reward_0": np.full(64, 0.5),
+        "value_r_0": target.copy(),
+        "adv_r_0": np.zeros(64),
+        "target_value_r_0": target,
+    }
+    np.savez(tmp_path / "r.npz", stop_iter=np.array([17.0]), **arrays)
+    (row,) = epoch_stats(tmp_path / "r.npz", "ours", 3)
+    assert row["side"] == "ours" and row["seed"] == 3 and row["epoch"] == 1 and row["stop_iter"] == 17
+    assert row["obs_clipped"] == pytest.approx(1 / 192)
+    assert row["explained_var"] == pytest.approx(1.0) and row["reward_mean"] == pytest.approx(0.5)
+    assert row["act_abs_mean"] == pytest.approx(1.0) and row["logp_mean"] == pytest.approx(-1.0)
