@@ -9,7 +9,7 @@ total steps, ... as algo_parity.py maps them) and writes to `OUT_DIR`:
   adapter stores in OmniSafe's logger (``Metrics/EpRet`` ...; one env, so end steps are exact);
 * ``curve.csv``: at each OmniSafe epoch end (``TotalEnvSteps``), the mean return/cost of the last
   `WINDOW` finished episodes (default 5, our SafetyLogger's window), beside OmniSafe's own logged
-  ``Metrics/EpRet``/``EpCost`` (a 50-episode window) and its wall time.
+  ``Metrics/EpRet``/``EpCost`` (a 100-episode window, ``logger_cfgs.window_lens``) and its wall time.
 
 Standalone on purpose: it imports nothing of this repository.
 """
