@@ -323,3 +323,51 @@ def test_config_builds_each_method_with_its_reference_options(method) -> None:
             1 if method == "simmer" else 0
         )  # OmniSafe leaves the Saute state out of its normaliser
         assert model.critic_norm_coef == 0.001 and model.kl_stop == "omnisafe"
+
+
+class _EpisodeEnds(gym.Wrapper):
+    """Records each truncated episode's true final observation and the next episode's first one."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.finals: list[np.ndarray] = []
+        self.starts: list[np.ndarray] = []
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self.starts.append(np.array(obs, dtype=np.float32))
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if truncated and not terminated:
+            self.finals.append(np.array(obs, dtype=np.float32))
+        return obs, reward, terminated, truncated, info
+
+
+@pytest.mark.parametrize("rule", ["final", "reset"])
+def test_truncation_bootstrap_picks_the_observation_v_is_taken_at(rule, monkeypatch) -> None:
+    """'final' bootstraps a time-out from the episode's last observation; 'reset' (OmniSafe 0.5.0, one
+    env) from the next episode's first, which SB3 never does."""
+    env = _EpisodeEnds(gym.wrappers.TimeLimit(gym.make("SpeedLimit1D-v0").unwrapped, max_episode_steps=7))
+    model = PPOPID("MlpPolicy", env, truncation_bootstrap=rule, **{**SMALL, "n_steps": 30})
+    seen: list[np.ndarray] = []
+    values = model.policy.predict_values
+
+    def record(obs):
+        seen.extend(np.asarray(obs.detach().cpu()).reshape(len(obs), -1))
+        return values(obs)
+
+    monkeypatch.setattr(model.policy, "predict_values", record)
+    model.learn(30)
+    assert len(env.finals) >= 3
+    for final, start in zip(env.finals, env.starts[1:], strict=False):
+        assert not np.allclose(final, start)
+        used_final = any(np.allclose(v, final) for v in seen)
+        used_start = any(np.allclose(v, start) for v in seen)
+        assert (used_final, used_start) == ((True, False) if rule == "final" else (False, True))
+
+
+def test_truncation_bootstrap_rejects_unknown_rules() -> None:
+    with pytest.raises(ValueError, match="truncation_bootstrap"):
+        _pid(truncation_bootstrap="first")

@@ -98,9 +98,16 @@ def _recorded_wall(run_dir: Path) -> float | None:
 
 
 def run_ours(
-    method: str, robot: str, version: str, seed: int, budget_file: Path, run_dir: Path
+    method: str,
+    robot: str,
+    version: str,
+    seed: int,
+    budget_file: Path,
+    run_dir: Path,
+    config: str | Path = DEFAULT_CONFIG,
 ) -> float | None:
-    """Train our `method` for one seed; returns its wall time (reused if its train.csv exists)."""
+    """Train our `method` (as `config` defines it) for one seed; returns its wall time (reused if its
+    train.csv exists)."""
     if (run_dir / "train.csv").is_file():
         return _recorded_wall(run_dir)
     cmd = [
@@ -121,6 +128,8 @@ def run_ours(
         str(budget_file),
         "--out",
         str(run_dir),
+        "--config",
+        str(config),
         "--threads",
         "1",
         "--no-progress",
@@ -200,7 +209,7 @@ def main(argv: list[str] | None = None) -> None:
                     "ours",
                     seed,
                     lambda s=seed: run_ours(
-                        args.algo, robot, version, s, budget_file, out / "ours" / f"seed{s}"
+                        args.algo, robot, version, s, budget_file, out / "ours" / f"seed{s}", args.config
                     ),
                 )
             )

@@ -7,7 +7,8 @@ Subclasses implement `_before_update()` (the multiplier step, once per rollout) 
 The reference implementations' training details are explicit options (defaults: SB3's PPO; the
 chapter's config sets OmniSafe's / the authors' values, baselines.md):
 obs_normalize, lr_decay / critic_lr / critic_lr_decay, log_std_init, init, adv_norm, cost_adv_norm,
-critic_norm_coef, separate_optimizers, critic_iters, kl_stop, adam_eps, action_clip and obs_norm_update.
+critic_norm_coef, separate_optimizers, critic_iters, kl_stop, adam_eps, action_clip, obs_norm_update and
+truncation_bootstrap.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from chapters.ch6_regulator.baselines.obs_norm import (
     OmniSafeObsNormalize,
     RunningNormExtractor,
 )
+from chapters.ch6_regulator.baselines.truncation_bootstrap import TRUNCATION_BOOTSTRAPS, ResetObsAsFinal
 from chapters.common.config import check_choice
 from chapters.common.episode_costs import EpisodeCostTracker
 from chapters.common.gae import gae
@@ -75,7 +77,10 @@ class CostPPO(PPO):
       rollout and its update see one normalisation) | 'step' (OmniSafe's `ObsNormalize`: the training env
       pushes every observation into the statistics, then normalises it, and the rollout stores the
       normalised observation; `OmniSafeObsNormalize`). Either way `predict` normalises with the
-      statistics as they are and never moves them.
+      statistics as they are and never moves them;
+    - truncation_bootstrap: 'final' (SB3, correct: a time-limit truncation bootstraps V_r and V_c from the
+      episode's true final observation) | 'reset' (OmniSafe 0.5.0 with one env: from the next episode's
+      first observation, `ResetObsAsFinal`; only to reproduce the reference, bench/parity/README.md).
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": CostActorCriticPolicy}
@@ -108,9 +113,11 @@ class CostPPO(PPO):
         adam_eps: float | None = None,
         action_clip: bool = True,
         obs_norm_update: str = "rollout",
+        truncation_bootstrap: str = "final",
         **kwargs: Any,
     ) -> None:
         self.action_clip, self.obs_norm_update = action_clip, obs_norm_update
+        self.truncation_bootstrap = truncation_bootstrap
         self._cost_gamma, self._cost_gae_lambda = cost_gamma, cost_gae_lambda
         self.episode_costs = EpisodeCostTracker(cost_window)
         self._stats = LossStats()
@@ -151,6 +158,7 @@ class CostPPO(PPO):
         check_choice(opts["cost_adv_norm"], COST_ADV_NORMS, "cost_adv_norm")
         check_choice(opts["kl_stop"], KL_STOPS, "kl_stop")
         check_choice(opts["obs_norm_update"], OBS_NORM_UPDATES, "obs_norm_update")
+        check_choice(opts["truncation_bootstrap"], TRUNCATION_BOOTSTRAPS, "truncation_bootstrap")
         if opts["obs_norm_update"] == "step" and not opts["obs_normalize"]:
             raise ValueError("obs_norm_update='step' needs obs_normalize=True (valid with False: 'rollout')")
         if opts["obs_norm_update"] == "step" and not (kwargs.get("policy_kwargs") or {}).get(
@@ -184,7 +192,11 @@ class CostPPO(PPO):
         return self.obs_normalize and self.obs_norm_update == "step"
 
     def _setup_learn(self, total_timesteps: int, *args: Any, **kwargs: Any) -> Any:
-        """Put `OmniSafeObsNormalize` in front of the training env (before SB3 resets it)."""
+        """Put `ResetObsAsFinal` (truncation_bootstrap='reset') and then `OmniSafeObsNormalize` in front
+        of the training env (before SB3 resets it); the normaliser sees what OmniSafe's would."""
+        wrapped = isinstance(self.env, (OmniSafeObsNormalize, ResetObsAsFinal))
+        if self.truncation_bootstrap == "reset" and self.env is not None and not wrapped:
+            self.env = ResetObsAsFinal(self.env)
         wrapped = isinstance(self.env, OmniSafeObsNormalize)
         if self._normalizes_upstream and self.env is not None and not wrapped:
             self.env = OmniSafeObsNormalize(self.env, self.policy.features_extractor)
