@@ -193,6 +193,12 @@ def omnisafe_cfgs(
         clip = bool(sb3.get("action_clip", True))
         same = "as OmniSafe (no key: never clips)"
         mapping["action_clip"] = f"ours {clip!r}: " + ("DIFFERS, OmniSafe never clips" if clip else same)
+        boot = sb3.get("truncation_bootstrap", "final")
+        mapping["truncation_bootstrap"] = f"ours {boot!r}: " + (
+            "as OmniSafe 0.5.0 with one env (time-outs bootstrap from the reset observation)"
+            if boot == "reset"
+            else "DIFFERS: OmniSafe 0.5.0 with one env bootstraps time-outs from the reset observation"
+        )
         if sb3.get("obs_normalize"):  # OmniSafe's ObsNormalize always updates at every env step
             rule = sb3.get("obs_norm_update", "rollout")
             note = "as OmniSafe (every env step)" if rule == "step" else "DIFFERS: OmniSafe, every step"
