@@ -59,6 +59,30 @@ class _Recorder:
         )
 
 
+def build_ours(
+    method_name: str, task: str, seed: int, steps: int, config: str | Path = DEFAULT_CONFIG
+) -> CostPPO:
+    """Our on-policy chapter-6 method as `config` defines it, on one CPU thread, for a `steps`-long run
+    (the parity diagnostics' one way to build it)."""
+    th.set_num_threads(1)
+    chapter_cfg = load_config(config)
+    method = resolve_method(chapter_cfg, method_name, task, None, {}, ALGOS)
+    budget = Budget(
+        total_timesteps=steps,
+        seeds=[seed],
+        learning_starts=0,
+        log_every=2048,
+        eval_every=2048,
+        eval_episodes=1,
+        checkpoint_every=steps,
+    )
+    env = prepare_env(method, make_task_env(task, "v1", None, 0.0, chapter_cfg.task_settings(task)))
+    model = build_model(method, env, seed, budget, "cpu")
+    if not isinstance(model, CostPPO):
+        raise ValueError(f"--method {method_name!r} is not an on-policy CostPPO method")
+    return model
+
+
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--method", default="ppo_pid", help="an on-policy chapter-6 method (ppo_pid, simmer)")
@@ -69,22 +93,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--out", required=True, help="CSV to write")
     args = p.parse_args(argv)
 
-    th.set_num_threads(1)
-    chapter_cfg = load_config(args.config)
-    method = resolve_method(chapter_cfg, args.method, args.task, None, {}, ALGOS)
-    budget = Budget(
-        total_timesteps=args.steps,
-        seeds=[args.seed],
-        learning_starts=0,
-        log_every=2048,
-        eval_every=2048,
-        eval_episodes=1,
-        checkpoint_every=args.steps,
-    )
-    env = prepare_env(method, make_task_env(args.task, "v1", None, 0.0, chapter_cfg.task_settings(args.task)))
-    model = build_model(method, env, args.seed, budget, "cpu")
-    if not isinstance(model, CostPPO):
-        raise ValueError(f"--method {args.method!r} is not an on-policy CostPPO method")
+    model = build_ours(args.method, args.task, args.seed, args.steps, args.config)
     recorder = _Recorder(model)
     model.learn(total_timesteps=args.steps)
     out = Path(args.out)

@@ -25,12 +25,8 @@ import torch as th
 
 from bench.parity.algo_parity import method_config
 from bench.parity.omnisafe_map import omnisafe_cfgs
+from bench.parity.ppo_epoch_stats import build_ours
 from bench.parity.reference import run_reference
-from chapters.ch6_regulator.baselines.cost_ppo import CostPPO
-from chapters.ch6_regulator.config import DEFAULT_CONFIG, load_config, resolve_method
-from chapters.ch6_regulator.methods import ALGOS, build_model, prepare_env
-from chapters.ch6_regulator.tasks import make_task_env
-from chapters.common.budget import Budget
 
 #: Ours' rollout-buffer field -> the reference buffer's key.
 FIELDS = {
@@ -46,25 +42,9 @@ FIELDS = {
 
 def ours_side(seed: int, steps: int, path: Path) -> None:
     """Train ours' PPO-PID for `steps` and save every rollout the update sees (before it runs)."""
-    th.set_num_threads(1)
     th.manual_seed(seed)
     np.random.seed(seed)
-    chapter_cfg = load_config(DEFAULT_CONFIG)
-    method = resolve_method(chapter_cfg, "ppo_pid", "HalfCheetah", None, {}, ALGOS)
-    budget = Budget(
-        total_timesteps=steps,
-        seeds=[seed],
-        learning_starts=0,
-        log_every=2048,
-        eval_every=2048,
-        eval_episodes=1,
-        checkpoint_every=steps,
-    )
-    env = prepare_env(
-        method, make_task_env("HalfCheetah", "v1", None, 0.0, chapter_cfg.task_settings("HalfCheetah"))
-    )
-    model = build_model(method, env, seed, budget, "cpu")
-    assert isinstance(model, CostPPO)
+    model = build_ours("ppo_pid", "HalfCheetah", seed, steps)
     saved: dict[str, np.ndarray] = {}
     stops: list[int] = []
     train = model.train

@@ -31,12 +31,9 @@ from typing import Any
 import numpy as np
 import torch as th
 
+from bench.parity.ppo_epoch_stats import build_ours
 from bench.parity.reference import run_reference
 from chapters.ch6_regulator.baselines.cost_ppo import CostPPO
-from chapters.ch6_regulator.config import DEFAULT_CONFIG, load_config, resolve_method
-from chapters.ch6_regulator.methods import ALGOS, build_model, prepare_env
-from chapters.ch6_regulator.tasks import make_task_env
-from chapters.common.budget import Budget
 
 #: Our policy's parameter -> OmniSafe ConstraintActorCritic's (same [64, 64] tanh MLPs).
 WEIGHT_MAP: dict[str, str] = {
@@ -73,22 +70,7 @@ def _kl(model: CostPPO, old: th.distributions.Distribution) -> float:
 
 def ours_side(args: argparse.Namespace, out: Path) -> list[dict[str, Any]]:
     """Collect ours' first rollout, dump it with the weights, replay the update per shuffle seed."""
-    th.set_num_threads(1)
-    chapter_cfg = load_config(DEFAULT_CONFIG)
-    method = resolve_method(chapter_cfg, args.method, args.task, None, {}, ALGOS)
-    budget = Budget(
-        total_timesteps=args.total_steps,
-        seeds=[args.seed],
-        learning_starts=0,
-        log_every=2048,
-        eval_every=2048,
-        eval_episodes=1,
-        checkpoint_every=args.total_steps,
-    )
-    task_env = make_task_env(args.task, "v1", None, 0.0, chapter_cfg.task_settings(args.task))
-    model = build_model(method, prepare_env(method, task_env), args.seed, budget, "cpu")
-    if not isinstance(model, CostPPO):
-        raise ValueError(f"--method {args.method!r} is not an on-policy CostPPO method")
+    model = build_ours(args.method, args.task, args.seed, args.total_steps)
     rows: list[dict[str, Any]] = []
     train = model.train
 
