@@ -323,6 +323,7 @@ def test_config_builds_each_method_with_its_reference_options(method) -> None:
             1 if method == "simmer" else 0
         )  # OmniSafe leaves the Saute state out of its normaliser
         assert model.critic_norm_coef == 0.001 and model.kl_stop == "omnisafe"
+        assert model.rollout_start == "reset"  # OmniSafe resets the env at every epoch start
 
 
 class _EpisodeEnds(gym.Wrapper):
@@ -371,3 +372,50 @@ def test_truncation_bootstrap_picks_the_observation_v_is_taken_at(rule, monkeypa
 def test_truncation_bootstrap_rejects_unknown_rules() -> None:
     with pytest.raises(ValueError, match="truncation_bootstrap"):
         _pid(truncation_bootstrap="first")
+
+
+@pytest.mark.parametrize("start", ["continue", "reset"])
+def test_rollout_start_reset_begins_every_rollout_with_fresh_episodes(start) -> None:
+    """'reset' (OmniSafe's per-epoch env reset) starts every rollout at an episode's first step and drops
+    the cut-off episode; 'continue' (SB3) carries it into the next rollout."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class FirstStarts(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.first: list[bool] = []
+
+        def _on_step(self) -> bool:
+            return True
+
+        def _on_rollout_end(self) -> None:
+            self.first.append(bool(self.model.rollout_buffer.episode_starts[0, 0]))
+
+    env = _EpisodeEnds(gym.wrappers.TimeLimit(gym.make("SpeedLimit1D-v0").unwrapped, max_episode_steps=7))
+    model = PPOPID("MlpPolicy", env, rollout_start=start, **{**SMALL, "n_steps": 10, "batch_size": 10})
+    cb = FirstStarts()
+    model.learn(50, callback=cb)
+    lengths = [ep["l"] for ep in model.ep_info_buffer]
+    assert len(cb.first) == 5
+    if start == "reset":
+        assert all(cb.first)  # 10-step rollouts, 7-step episodes: every rollout restarts the cut one
+        assert len(env.starts) == 1 + len(lengths) + 4  # one reset per finished episode, + one per rollout
+    else:
+        assert not all(cb.first)
+        assert len(env.starts) == 1 + len(lengths)
+    assert set(lengths) == {7}  # Monitor logs only finished episodes either way
+
+
+def test_rollout_start_rejects_unknown_rules() -> None:
+    with pytest.raises(ValueError, match="rollout_start"):
+        _pid(rollout_start="epoch")
+
+
+def test_episode_cost_tracker_discards_unfinished_episodes() -> None:
+    from chapters.common.episode_costs import EpisodeCostTracker
+
+    tracker = EpisodeCostTracker(10)
+    tracker.update([{"cost": 2.0}], np.array([False]))
+    tracker.discard_running()
+    tracker.update([{"cost": 1.0}], np.array([True]))
+    assert list(tracker.finished) == [1.0]

@@ -199,6 +199,12 @@ def omnisafe_cfgs(
             if boot == "reset"
             else "DIFFERS: OmniSafe 0.5.0 with one env bootstraps time-outs from the reset observation"
         )
+        start = sb3.get("rollout_start", "continue")
+        mapping["rollout_start"] = f"ours {start!r}: " + (
+            "as OmniSafe (every epoch starts by resetting the env)"
+            if start == "reset"
+            else "DIFFERS: OmniSafe resets the env at every epoch start"
+        )
         if sb3.get("obs_normalize"):  # OmniSafe's ObsNormalize always updates at every env step
             rule = sb3.get("obs_norm_update", "rollout")
             note = "as OmniSafe (every env step)" if rule == "step" else "DIFFERS: OmniSafe, every step"

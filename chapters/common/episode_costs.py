@@ -26,6 +26,11 @@ class EpisodeCostTracker:
             self._running[i] = 0.0
         return costs
 
+    def discard_running(self) -> None:
+        """Drop the unfinished episodes' sums (their envs were reset before the episode ended)."""
+        if self._running is not None:
+            self._running[:] = 0.0
+
     @property
     def mean(self) -> float:
         """J_c, or NaN before the first episode has finished."""

@@ -42,6 +42,7 @@ ADV_NORMS = ("minibatch", "rollout", "none")
 COST_ADV_NORMS = ("center", "standardize", "none")
 KL_STOPS = ("sb3", "spinup", "omnisafe")
 OBS_NORM_UPDATES = ("rollout", "step")
+ROLLOUT_STARTS = ("continue", "reset")
 
 
 def _schedule(base: float, decay: str) -> Schedule:
@@ -80,7 +81,10 @@ class CostPPO(PPO):
       statistics as they are and never moves them;
     - truncation_bootstrap: 'final' (SB3, correct: a time-limit truncation bootstraps V_r and V_c from the
       episode's true final observation) | 'reset' (OmniSafe 0.5.0 with one env: from the next episode's
-      first observation, `ResetObsAsFinal`; only to reproduce the reference, bench/parity/README.md).
+      first observation, `ResetObsAsFinal`; only to reproduce the reference, bench/parity/README.md);
+    - rollout_start: 'continue' (SB3: a rollout picks up the episodes where the last one cut them) |
+      'reset' (OmniSafe 0.5.0's `OnPolicyAdapter.rollout`: every rollout starts by resetting the env, so
+      the cut-off episode of the previous rollout is dropped unfinished and never logged).
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": CostActorCriticPolicy}
@@ -114,10 +118,11 @@ class CostPPO(PPO):
         action_clip: bool = True,
         obs_norm_update: str = "rollout",
         truncation_bootstrap: str = "final",
+        rollout_start: str = "continue",
         **kwargs: Any,
     ) -> None:
         self.action_clip, self.obs_norm_update = action_clip, obs_norm_update
-        self.truncation_bootstrap = truncation_bootstrap
+        self.truncation_bootstrap, self.rollout_start = truncation_bootstrap, rollout_start
         self._cost_gamma, self._cost_gae_lambda = cost_gamma, cost_gae_lambda
         self.episode_costs = EpisodeCostTracker(cost_window)
         self._stats = LossStats()
@@ -159,6 +164,7 @@ class CostPPO(PPO):
         check_choice(opts["kl_stop"], KL_STOPS, "kl_stop")
         check_choice(opts["obs_norm_update"], OBS_NORM_UPDATES, "obs_norm_update")
         check_choice(opts["truncation_bootstrap"], TRUNCATION_BOOTSTRAPS, "truncation_bootstrap")
+        check_choice(opts["rollout_start"], ROLLOUT_STARTS, "rollout_start")
         if opts["obs_norm_update"] == "step" and not opts["obs_normalize"]:
             raise ValueError("obs_norm_update='step' needs obs_normalize=True (valid with False: 'rollout')")
         if opts["obs_norm_update"] == "step" and not (kwargs.get("policy_kwargs") or {}).get(
@@ -215,7 +221,10 @@ class CostPPO(PPO):
             extractor.upstream = False
 
     def collect_rollouts(self, env: Any, callback: Any, rollout_buffer: Any, n_rollout_steps: int) -> bool:
-        """SB3's rollout; with `action_clip=False` the env receives the raw Gaussian sample (OmniSafe)."""
+        """SB3's rollout; with `action_clip=False` the env receives the raw Gaussian sample (OmniSafe);
+        with `rollout_start='reset'` it starts from fresh episodes (OmniSafe's per-epoch reset)."""
+        if self.rollout_start == "reset":
+            self._restart_episodes(env)
         box = self.action_space
         if self.action_clip or not isinstance(box, spaces.Box):
             return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
@@ -225,6 +234,15 @@ class CostPPO(PPO):
             return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
         finally:
             self.action_space = box
+
+    def _restart_episodes(self, env: Any) -> None:
+        """Reset every env unless all have just started an episode (after `_setup_learn`'s reset); the
+        unfinished episodes' running costs are dropped with them, as Monitor drops their returns."""
+        if self._last_episode_starts is not None and np.all(self._last_episode_starts):
+            return
+        self._last_obs = env.reset()
+        self._last_episode_starts = np.ones((env.num_envs,), dtype=bool)
+        self.episode_costs.discard_running()
 
     @property
     def cost_gamma(self) -> float:

@@ -132,6 +132,7 @@ methods:
       adam_eps: 1.0e-8             # OmniSafe: torch.optim.Adam's default eps (SB3 uses 1e-5)
       action_clip: false           # OmniSafe OnPolicyAdapter: the raw Gaussian sample steps the env (ctrl cost on it)
       truncation_bootstrap: final  # SB3, correct; OmniSafe 0.5.0 (one env) bootstraps time-outs from the reset obs: "reset"
+      rollout_start: reset         # OmniSafe OnPolicyAdapter.rollout resets the env at every epoch start (SB3: "continue")
       cost_limit: 25.0
       pid_kwargs: {kp: 0.1, ki: 0.01, kd: 0.01, lambda_init: 0.001, d_delay: 10, p_ema: 0.95, d_ema: 0.95}
     policy: {net_arch: [64, 64], optimizer: adam, activation: tanh}
@@ -195,6 +196,7 @@ methods:
       adam_eps: 1.0e-8             # OmniSafe: torch.optim.Adam's default eps (SB3 uses 1e-5)
       action_clip: false           # OmniSafe OnPolicyAdapter: the raw Gaussian sample steps the env (ctrl cost on it)
       truncation_bootstrap: final  # SB3, correct; OmniSafe 0.5.0 (one env) bootstraps time-outs from the reset obs: "reset"
+      rollout_start: reset         # OmniSafe OnPolicyAdapter.rollout resets the env at every epoch start (SB3: "continue")
       safety_budget: 25.0
       upper_budget: 25.0
       saute_gamma: 0.999
