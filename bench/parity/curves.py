@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from chapters.common.intervals import diff_interval
+
 COLUMNS: tuple[str, ...] = ("side", "seed", "env_steps", "episode_return", "episode_cost")
 SIDES: tuple[str, ...] = ("ours", "reference")
 METRICS: tuple[str, ...] = ("episode_return", "episode_cost")
@@ -131,21 +133,11 @@ def mean_difference(
     within each side) and whether it includes 0.  The min-max verdict asks whether ours looks like one
     more reference seed; this asks whether the two sides' means are told apart at this many seeds
     (with 3 seeds a side the interval is coarse: it is reported beside the verdict, not instead of it)."""
-    vals = {
-        side: np.array([v[metric] for v in fw.get(side, {}).values() if not math.isnan(v[metric])])
-        for side in SIDES
-    }
-    if min(len(v) for v in vals.values()) < 2:
+    vals = {side: [v[metric] for v in fw.get(side, {}).values()] for side in SIDES}
+    diff = diff_interval(vals["ours"], vals["reference"], n_boot=n_boot, seed=seed)
+    if math.isnan(diff.lo):
         return {"mean": math.nan, "lo": math.nan, "hi": math.nan, "includes_zero": None}
-    rng = np.random.default_rng(seed)
-    boot = [rng.choice(v, (n_boot, len(v))).mean(1) for v in (vals["ours"], vals["reference"])]
-    lo, hi = np.percentile(boot[0] - boot[1], [2.5, 97.5])
-    return {
-        "mean": float(vals["ours"].mean() - vals["reference"].mean()),
-        "lo": float(lo),
-        "hi": float(hi),
-        "includes_zero": bool(lo <= 0.0 <= hi),
-    }
+    return {"mean": diff.mean, "lo": diff.lo, "hi": diff.hi, "includes_zero": diff.includes_zero}
 
 
 def side_band(

@@ -18,8 +18,9 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
+
+from chapters.common.intervals import diff_interval
 
 METRICS = ("bad_ending", "formation_error")  # lower is better for both
 
@@ -57,15 +58,6 @@ def windows(episodes: pd.DataFrame, window: int) -> pd.DataFrame:
     )
 
 
-def _diff_interval(first: np.ndarray, last: np.ndarray, n_boot: int, seed: int) -> tuple[float, float, float]:
-    """mean(last) - mean(first) and its 95 % percentile bootstrap interval (episodes resampled)."""
-    rng = np.random.default_rng(seed)
-    a = rng.choice(first, (n_boot, len(first))).mean(1)
-    b = rng.choice(last, (n_boot, len(last))).mean(1)
-    lo, hi = np.percentile(b - a, [2.5, 97.5])
-    return float(last.mean() - first.mean()), float(lo), float(hi)
-
-
 def verdict(episodes: pd.DataFrame, frac: float = 0.25, n_boot: int = 2000, seed: int = 0) -> dict:
     """First vs last `frac` of each run's episodes (pooled over runs): differences with intervals."""
     if not 0 < frac <= 0.5:
@@ -83,9 +75,15 @@ def verdict(episodes: pd.DataFrame, frac: float = 0.25, n_boot: int = 2000, seed
     out: dict = {"episodes_first": len(first), "episodes_last": len(last), "frac": frac}
     falls = []
     for m in METRICS:
-        d, lo, hi = _diff_interval(first[m].to_numpy(float), last[m].to_numpy(float), n_boot, seed)
-        out[m] = {"first": float(first[m].mean()), "last": float(last[m].mean()), "diff": d, "ci95": [lo, hi]}
-        falls.append(hi < 0)
+        # last - first, from the interval of first - last (so the first window is resampled first)
+        rise = diff_interval(first[m].to_numpy(float), last[m].to_numpy(float), n_boot=n_boot, seed=seed)
+        out[m] = {
+            "first": float(first[m].mean()),
+            "last": float(last[m].mean()),
+            "diff": -rise.mean,
+            "ci95": [-rise.hi, -rise.lo],
+        }
+        falls.append(-rise.lo < 0)
     out["verdict"] = "learns" if all(falls) else "not visible"
     return out
 
