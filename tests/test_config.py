@@ -24,7 +24,7 @@ def test_shipped_configs_load() -> None:
             resolve_method(cfg, method, algos=ALGOS)
         for task in spec.tasks:
             task_env_id(task)
-    assert set(wf.chapters["ch6"].budgets) == {"smoke", "quick", "paper"}
+    assert set(wf.chapters["ch6"].budgets) == {"smoke", "quick", "evidence", "paper"}
     paper = wf.chapters["ch6"].budgets["paper"]
     assert paper.total_timesteps == 1_000_000 and paper.seeds == [0, 1, 2]
 
@@ -52,7 +52,7 @@ def test_unknown_names_are_listed() -> None:
         resolve_method(cfg, "sac_reg", preset="paperish")
     with pytest.raises(ConfigError, match=r"unknown task 'Cheetah' \(valid: .*HalfCheetah"):
         task_env_id("Cheetah")
-    with pytest.raises(ConfigError, match=r"unknown budget 'huge' \(valid: smoke, quick, paper\)"):
+    with pytest.raises(ConfigError, match=r"unknown budget 'huge' \(valid: smoke, quick, evidence, paper\)"):
         load_budget(WORKFLOW, "ch6", "huge")
 
 

@@ -84,3 +84,16 @@ def test_runtime_requests_cover_the_slowest_measured_runs() -> None:
     steps = ch6.budgets["quick"].total_timesteps
     for method, measured_min in {"seditor": 23, "sac_reg": 15, "td3_reg": 15, "ppo_pid": 3}.items():
         assert 2 * steps / ch6.steps_per_s(method) / 60 > measured_min, method
+
+
+def test_evidence_budget_builds_each_chapters_evidence_runs_with_three_seeds(tmp_path: Path) -> None:
+    """`snakemake evidence --config budget=evidence`: per chapter, its evidence methods x tasks x seeds."""
+    proc = snakemake("-n", "evidence", "--config", "budget=evidence", "-q", "rules", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    counts = dict(re.findall(r"(?m)^(\w+)\s+(\d+)$", proc.stdout))
+    wf = load_workflow_config(REPO / "workflow" / "config.yaml")
+    for name in ("ch3", "ch4", "ch5", "ch6"):
+        spec, seeds = wf.chapters[name].evidence, wf.chapters[name].budgets["evidence"].seeds
+        assert int(counts[f"{name}_train"]) == len(spec.methods) * len(spec.tasks) * len(seeds), name
+        assert counts[f"{name}_evidence_claims"] == "1"
+    assert counts["evidence"] == "1" and int(counts["ch3_eval"]) == int(counts["ch3_train"])

@@ -1,5 +1,6 @@
 # Workflow config: the budget level in force and, per chapter, its budget levels and figure contents.
-# Select a level with `--config budget=smoke|quick|paper` (quick is the default).
+# Select a level with `--config budget=smoke|quick|evidence|paper` (quick is the default). `evidence` builds
+# only each chapter's `evidence` runs (3 seeds): `snakemake evidence --config budget=evidence -c2`.
 budget: quick
 # On a cluster whose partition caps a job's time, set max_job_minutes (e.g. 1440): runs longer than that
 # train in segments, each checkpointing segment_margin_minutes before its limit; the next job resumes.
@@ -48,6 +49,16 @@ chapters:
         task_overrides:                  # Fig. 6.4 tasks: a third of the paper's steps
           BiGlucose: {total_timesteps: 10000}
           CSTR: {total_timesteps: 15000, log_every: 300, eval_every: 3000, checkpoint_every: 3000}
+      evidence:                          # Fig. 6.3's claim, 3 seeds: 8 methods x 2 tasks x 3 seeds, ~2.4 h at -c2 (idle
+                                         # per-run times at 10k, README, doubled: 2,900 s per task and seed)
+        total_timesteps: 20000           # 2x quick: at 10k the regulators already separate on Ant and Swimmer
+        seeds: [0, 1, 2]                 # (README: quick fig6_3); SAC-Reg ~13 min per run idle (760 s at 26/s)
+        learning_starts: 1000
+        log_every: 500
+        eval_every: 5000
+        eval_episodes: 1
+        checkpoint_every: 5000
+        buffer_size: 100000
       paper:                             # thesis Sec. 6.5: 1M env steps, 3 seeds
         total_timesteps: 1000000
         seeds: [0, 1, 2]
@@ -61,6 +72,9 @@ chapters:
                       checkpoint_every: 10000}
           CSTR: {total_timesteps: 45000, learning_starts: 1000, log_every: 300, eval_every: 3000,
                  checkpoint_every: 15000}
+    evidence:                            # budget=evidence: the runs of the Fig. 6.3 / Tables 6.1-6.2 claim
+      methods: [sac_reg, td3_reg, ppo_pid, simmer, sac_lag, respo, srcpo, seditor]  # all fit (~2.4 h, below)
+      tasks: [Ant, Swimmer]              # where quick (10k, 1 seed) already separates return and cost
     figures:
       fig6_3:                            # Sec. 6.5.4.1: ours and the five baselines
         methods: [sac_reg, td3_reg, ppo_pid, simmer, srcpo, respo, seditor]
@@ -114,6 +128,15 @@ chapters:
         eval_episodes: 1
         checkpoint_every: 10000
         buffer_size: 100000
+      evidence:                          # Table 3.3's claim, 3 seeds: 18 runs + 18 evaluations, ~2.3 h at -c2
+        total_timesteps: 50000           # 1.25x quick (SAC / MPC_SAC ~19 min per run, GPS ~7; README runtimes)
+        seeds: [0, 1, 2]
+        learning_starts: 4000            # the authors' REPLAY_INITIAL
+        log_every: 1000
+        eval_every: 10000
+        eval_episodes: 1
+        checkpoint_every: 10000
+        buffer_size: 100000
       paper:                             # thesis Sec. 3.5.1: 7,000 episodes x 1,000 steps, 5 seeds (Fig. 3.5)
         total_timesteps: 7000000
         seeds: [0, 1, 2, 3, 4]
@@ -122,6 +145,9 @@ chapters:
         eval_every: 100000
         eval_episodes: 3
         checkpoint_every: 100000
+    evidence:                            # budget=evidence: Table 3.3's MPC_SAC vs SAC, GPS as the reference
+      methods: [sac, mpc_sac, gps]
+      tasks: [static, dynamic]
     figures:
       fig3_5a:                           # Sec. 3.5.1: SAC vs MPC_SAC, static world
         methods: [sac, mpc_sac]
@@ -171,6 +197,15 @@ chapters:
         eval_episodes: 1
         checkpoint_every: 5000
         buffer_size: 100000
+      evidence:                          # Fig. 5.3's claim, 3 seeds: 5 methods x 3 arenas x 3 seeds, ~2.1 h at -c2
+        total_timesteps: 15000           # quick's steps (ours ~12 min per run, the SAC family ~4; README runtimes)
+        seeds: [0, 1, 2]
+        learning_starts: 1000
+        log_every: 500
+        eval_every: 5000
+        eval_episodes: 1
+        checkpoint_every: 5000
+        buffer_size: 100000
       paper:                             # thesis Sec. 5.4.2: 1M env steps, 3 seeds (Fig. 5.3)
         total_timesteps: 1000000
         seeds: [0, 1, 2]
@@ -179,6 +214,9 @@ chapters:
         eval_every: 50000
         eval_episodes: 1
         checkpoint_every: 50000
+    evidence:                            # budget=evidence: Fig. 5.3's methods in all three arenas
+      methods: [ours, sac, sac_lag, sac_pid, mpc_tuned]
+      tasks: [a, b, c]
     figures:
       fig5_3:                            # Sec. 5.5.1: ours and the four baselines in the three arenas
         methods: [ours, sac, sac_lag, sac_pid, mpc_tuned]
@@ -218,6 +256,16 @@ chapters:
         checkpoint_every: 5000
         max_episode_steps: 500           # 25 s episodes (thesis 1,500 steps) so 12k steps hold >= 24 resets
         buffer_size: 100000
+      evidence:                          # 3 seeds of stage 1: 4 methods x 3 seeds, ~2.1 h at -c2 (README runtimes)
+        total_timesteps: 12000           # quick's steps: ours ~28 min per run; no method learns within 60 min
+        seeds: [0, 1, 2]                 # (Learnability, README), so ours vs ATT is expected unresolved here
+        learning_starts: 2000            # the authors' REPLAY_INITIAL
+        log_every: 500
+        eval_every: 5000
+        eval_episodes: 1
+        checkpoint_every: 5000
+        max_episode_steps: 500           # as quick
+        buffer_size: 100000
       paper:                             # thesis Sec. 4.6.2: 4,000 episodes per stage, 1,500 steps each, 3 seeds
         total_timesteps: 6000000         # the cap 4,000 x 1,500; episodes usually end earlier
         total_episodes: 4000
@@ -228,6 +276,9 @@ chapters:
         eval_episodes: 1
         checkpoint_every: 100000
         max_episode_steps: 1500          # the authors' MAX_STEPS
+    evidence:                            # budget=evidence: filtered (ours, MASAC+MPC) vs unfiltered (ATT, MASAC)
+      methods: [ours, att, masac_mpc, masac]
+      tasks: [stage1]                    # stage 2 would double the cost (it starts from stage 1)
     figures:                             # tasks: training stages (figures) or test suites (tables)
       fig4_5:                            # Sec. 4.6.1: ATT vs ATT_MPC in the empty and the cylinder arena
         methods: [ours, att]

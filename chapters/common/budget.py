@@ -1,4 +1,4 @@
-"""Budget levels (smoke, quick, paper): how long and how often every training run of a chapter runs."""
+"""Budget levels (smoke, quick, evidence, paper): scale and cadence of every training run of a chapter."""
 
 from __future__ import annotations
 
@@ -14,8 +14,8 @@ from pydantic import Field, model_validator
 from chapters.common.config import ConfigError, StrictModel, check_choice, load_yaml, parse
 from chapters.common.provenance import config_hash
 
-BudgetName = Literal["smoke", "quick", "paper"]
-BUDGET_NAMES: tuple[str, ...] = ("smoke", "quick", "paper")
+BudgetName = Literal["smoke", "quick", "evidence", "paper"]
+BUDGET_NAMES: tuple[str, ...] = ("smoke", "quick", "evidence", "paper")
 
 
 class Budget(StrictModel):
@@ -91,6 +91,11 @@ class ChapterWorkflow(StrictModel):
     train_gpus: int = Field(0, ge=0, description="GPUs each training job requests (SLURM resource `gpu`)")
     budgets: dict[BudgetName, Budget]
     figures: dict[str, FigureSpec] = Field(default_factory=dict)
+    evidence: FigureSpec | None = Field(
+        default=None,
+        description="the runs the chapter's evidence claims need (built by `snakemake evidence`, at the"
+        " `evidence` budget: 3 seeds on this machine)",
+    )
     train_steps_per_s: dict[str, float] = Field(
         default_factory=lambda: {"default": 15.0},
         description="slowest measured env steps/s of a training run, per method ('default': the rest);"
@@ -102,15 +107,27 @@ class ChapterWorkflow(StrictModel):
         rates = self.train_steps_per_s
         return rates.get(method, rates.get("default", 15.0))
 
+    def spec(self, name: str) -> FigureSpec:
+        """A figure's spec, or the evidence runs' (`name == 'evidence'`); a `ConfigError` lists the valid."""
+        if name == "evidence" and self.evidence is not None:
+            return self.evidence
+        if name not in self.figures:
+            valid = [*self.figures, *(["evidence"] if self.evidence else [])]
+            raise ConfigError(f"unknown figure '{name}' (valid: {', '.join(valid)})")
+        return self.figures[name]
+
     def check_names(self, chapter: str, methods: Iterable[str], tasks: Iterable[str]) -> None:
         """Every method and task a figure lists, and every `task_overrides` key, exists in the chapter;
         a typo fails when the workflow loads (dry runs included), not inside a job or silently."""
         methods, tasks = list(methods), list(tasks)
-        for name, spec in self.figures.items():
+        specs = {**self.figures, **({"evidence": self.evidence} if self.evidence else {})}
+        for name, spec in specs.items():
             for method in spec.methods:
-                check_choice(method, methods, f"method in {chapter}.figures.{name}.methods")
+                where = "evidence" if name == "evidence" else f"figures.{name}"
+                check_choice(method, methods, f"method in {chapter}.{where}.methods")
             for task in spec.tasks:
-                check_choice(task, tasks, f"task in {chapter}.figures.{name}.tasks")
+                where = "evidence" if name == "evidence" else f"figures.{name}"
+                check_choice(task, tasks, f"task in {chapter}.{where}.tasks")
         check_task_names(dict(self.budgets), tasks, chapter)
 
 

@@ -16,10 +16,10 @@ CH3_TABLE_BLOCKS = [name for name in CH3.figures if name.startswith("table3_3")]
 
 
 def ch3_run_dirs(specs):
-    """Run directories (at the budget in force) of the figures / table blocks named in `specs`."""
+    """Run directories (at the budget in force) of the figures / table blocks (or 'evidence') in `specs`."""
     runs = set()
     for name in specs:
-        spec = CH3.figures[name]
+        spec = CH3.spec(name)
         for world in spec.tasks:
             for method in spec.methods:
                 for variant in spec.variants:
@@ -172,6 +172,38 @@ rule ch3_reproduction:
         " --budget {wildcards.budget} --out {output}"
 
 
+if CH3.evidence is not None:
+    EVIDENCE_SECTIONS.append(f"results/{BUDGET}/ch3/evidence_claims.md")
+
+
+rule ch3_evidence_aggregate:
+    """The evidence runs' goal evaluations in one CSV (one row per run)."""
+    input:
+        lambda wc: [f"{run}/eval.json" for run in ch3_run_dirs(["evidence"])],
+    output:
+        csv="results/{budget}/ch3/evidence.csv",
+        provenance="results/{budget}/ch3/evidence.provenance.json",
+    log:
+        "results/{budget}/ch3/logs/ch3_evidence_aggregate.log",
+    shell:
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch3_mpc_guidance.aggregate --kind eval --out {output.csv} {input:q}"
+
+
+rule ch3_evidence_claims:
+    """Table 3.3's claims over seeds: success-rate differences with 95 % bootstrap intervals and verdicts."""
+    input:
+        csv="results/{budget}/ch3/evidence.csv",
+    output:
+        csv="results/{budget}/ch3/evidence_claims.csv",
+        md="results/{budget}/ch3/evidence_claims.md",
+    log:
+        "results/{budget}/ch3/logs/ch3_evidence_claims.log",
+    shell:
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch3_mpc_guidance.evidence --data {input.csv} --budget {wildcards.budget}"
+        " --csv {output.csv} --md {output.md}"
+
+
 # Aggregation, plots and tables are light: they run where snakemake runs, never as cluster jobs.
 localrules:
-    ch3_aggregate, ch3_aggregate_eval, fig3_5, table3_3, ch3, ch3_reproduction,
+    ch3_aggregate, ch3_aggregate_eval, fig3_5, table3_3, ch3, ch3_reproduction, ch3_evidence_aggregate,
+    ch3_evidence_claims,

@@ -52,7 +52,7 @@ def ch4_eval_files(table):
 
 
 def ch4_run_files(fig):
-    spec = CH4.figures[fig]
+    spec = CH4.spec(fig)  # a figure's runs, or (fig == "evidence") the evidence claims' runs
     return expand(CH4_RUNS + "/train.csv", budget=BUDGET, stage=spec.tasks, method=spec.methods, seed=CH4_BUDGET.seeds)
 
 
@@ -128,7 +128,7 @@ rule ch4_aggregate:
     log:
         "results/{budget}/ch4/logs/ch4_aggregate_{fig}.log",
     wildcard_constraints:
-        fig="|".join(CH4_CURVES),
+        fig="|".join([*CH4_CURVES, "evidence"]),
     shell:
         "exec > '{log}' 2>&1; {PY} -m chapters.ch4_formation.aggregate --out {output.csv} {input:q}"
 
@@ -193,6 +193,24 @@ rule ch4_reproduction:
         " --budget {wildcards.budget} --out {output}"
 
 
+if CH4.evidence is not None:
+    EVIDENCE_SECTIONS.append(f"results/{BUDGET}/ch4/evidence_claims.md")
+
+
+rule ch4_evidence_claims:
+    """Sec. 4.6.1's claims over seeds: training collisions, formation error, goals, with intervals, verdicts."""
+    input:
+        csv="results/{budget}/ch4/evidence.csv",
+    output:
+        csv="results/{budget}/ch4/evidence_claims.csv",
+        md="results/{budget}/ch4/evidence_claims.md",
+    log:
+        "results/{budget}/ch4/logs/ch4_evidence_claims.log",
+    shell:
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch4_formation.evidence --data {input.csv} --budget {wildcards.budget}"
+        " --csv {output.csv} --md {output.md}"
+
+
 # Aggregation, plots and tables are light: they run where snakemake runs, never as cluster jobs.
 localrules:
-    ch4_aggregate, ch4_curves, ch4_table, ch4, ch4_reproduction,
+    ch4_aggregate, ch4_curves, ch4_table, ch4, ch4_reproduction, ch4_evidence_claims,

@@ -23,7 +23,7 @@ wildcard_constraints:
 
 
 def ch5_run_files(fig):
-    spec = CH5.figures[fig]
+    spec = CH5.spec(fig)  # a figure's runs, or (fig == "evidence") the evidence claims' runs
     return expand(CH5_RUNS + "/train.csv", budget=BUDGET, env=spec.tasks, method=spec.methods, seed=CH5_BUDGET.seeds)
 
 
@@ -68,7 +68,7 @@ rule ch5_aggregate:
     log:
         "results/{budget}/ch5/logs/ch5_aggregate_{fig}.log",
     wildcard_constraints:
-        fig="fig5_3|fig5_4|table5_failures",
+        fig="fig5_3|fig5_4|table5_failures|evidence",
     shell:
         "exec > '{log}' 2>&1; {PY} -m chapters.ch5_shield.aggregate --out {output.csv} {input:q}"
 
@@ -156,6 +156,24 @@ rule ch5_reproduction:
         " --budget {wildcards.budget} --out {output}"
 
 
+if CH5.evidence is not None:
+    EVIDENCE_SECTIONS.append(f"results/{BUDGET}/ch5/evidence_claims.md")
+
+
+rule ch5_evidence_claims:
+    """Fig. 5.3's claims over seeds: collision and goal differences with 95 % bootstrap intervals, verdicts."""
+    input:
+        csv="results/{budget}/ch5/evidence.csv",
+    output:
+        csv="results/{budget}/ch5/evidence_claims.csv",
+        md="results/{budget}/ch5/evidence_claims.md",
+    log:
+        "results/{budget}/ch5/logs/ch5_evidence_claims.log",
+    shell:
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch5_shield.evidence --data {input.csv} --budget {wildcards.budget}"
+        " --csv {output.csv} --md {output.md}"
+
+
 # Aggregation, plots and tables are light: they run where snakemake runs, never as cluster jobs.
 localrules:
-    ch5_aggregate, ch5_curves, fig5_5, table5_failures, ch5, ch5_reproduction,
+    ch5_aggregate, ch5_curves, fig5_5, table5_failures, ch5, ch5_reproduction, ch5_evidence_claims,

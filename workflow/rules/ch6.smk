@@ -30,11 +30,11 @@ wildcard_constraints:
     task="[A-Za-z0-9]+",
     method="[^/]+",
     seed="[0-9]+",
-    fig="(fig|table)6_[0-9]+",
+    fig="(fig|table)6_[0-9]+|evidence",
 
 
 def ch6_run_files(fig):
-    spec = CH6.figures[fig]
+    spec = CH6.spec(fig)  # a figure's runs, or (fig == "evidence") the evidence claims' runs
     names = [run_name(m, v) for m in spec.methods for v in spec.variants]
     return expand(CH6_RUNS + "/train.csv", budget=BUDGET, task=spec.tasks, method=names, seed=CH6_BUDGET.seeds)
 
@@ -231,6 +231,26 @@ rule ch6_reproduction:
         " --budget {wildcards.budget} --config {params.method_config} --out {output}"
 
 
+if CH6.evidence is not None:
+    EVIDENCE_SECTIONS.append(f"results/{BUDGET}/ch6/evidence_claims.md")
+
+
+rule ch6_evidence_claims:
+    """The Fig. 6.3 / Tables 6.1-6.2 claim over seeds: per task and baseline, cost and return differences
+    with 95 % bootstrap intervals and a verdict (`snakemake evidence --config budget=evidence`)."""
+    input:
+        csv="results/{budget}/ch6/evidence.csv",
+    output:
+        csv="results/{budget}/ch6/evidence_claims.csv",
+        md="results/{budget}/ch6/evidence_claims.md",
+    log:
+        "results/{budget}/ch6/logs/ch6_evidence_claims.log",
+    shell:
+        "exec > '{log}' 2>&1; {PY} -m chapters.ch6_regulator.evidence --data {input.csv} --budget {wildcards.budget}"
+        " --csv {output.csv} --md {output.md}"
+
+
 # Aggregation, plots and tables are light: they run where snakemake runs, never as cluster jobs.
 localrules:
     ch6_aggregate, ch6_learning_curves, fig6_5, ch6_actuation, fig6_7, table6_3, tables6_1_2, ch6, ch6_reproduction,
+    ch6_evidence_claims,

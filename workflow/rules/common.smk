@@ -11,6 +11,7 @@ BUDGET = WF.budget
 PY = sys.executable  # the interpreter snakemake runs in: same venv for every job
 REPO = workflow.basedir  # the Snakefile's folder: configs are resolved against it, outputs go to --directory
 REPRO_SECTIONS = []  # each chapter's rule file appends its section of reports/reproduction.md
+EVIDENCE_SECTIONS = []  # ... and its evidence claim table (reports/evidence.md), where it has evidence runs
 # Trainers exit (after a checkpoint) when this snakemake process dies, so no orphan outlives it.
 os.environ["REPRO_PARENT_PID"] = str(os.getpid())
 

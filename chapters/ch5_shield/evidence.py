@@ -1,0 +1,58 @@
+"""Entry point: chapter 5's evidence claims (Fig. 5.3) over seeds, each with a 95 % bootstrap interval.
+
+Claims, per arena, from each run's accumulated goals and collisions at its last logged step:
+- ours (dynamic shield + supervisor) collides less than SAC, SAC_LAG and SAC_PID;
+- at comparable goals: ours' goals no more than 10 % below each of theirs;
+- the static MPC_TUNED trade-off: it collides less than ours and reaches fewer goals.
+
+    python -m chapters.ch5_shield.evidence --data results/evidence/ch5/evidence.csv --budget evidence \
+        --csv results/evidence/ch5/evidence_claims.csv --md results/evidence/ch5/evidence_claims.md
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import pandas as pd
+
+from chapters.common.claim_table import PairClaim, judge, markdown, write_outputs
+
+BASELINES = ("sac", "sac_lag", "sac_pid")
+CLAIMS = [
+    *(
+        PairClaim("ours collides less than the RL baselines", "ours", b, "collisions", "lower")
+        for b in BASELINES
+    ),
+    *(
+        PairClaim("ours reaches comparable goals", "ours", b, "goals", "higher", margin=0.1)
+        for b in BASELINES
+    ),
+    PairClaim("MPC_TUNED collides less than ours", "mpc_tuned", "ours", "collisions", "lower"),
+    PairClaim("MPC_TUNED reaches fewer goals than ours", "mpc_tuned", "ours", "goals", "lower"),
+]
+
+
+def per_seed(df: pd.DataFrame) -> pd.DataFrame:
+    """One row per (arena, method, seed): accumulated goals and collisions at the run's last logged step."""
+    last = df.sort_values("step").groupby(["method", "env", "seed"]).tail(1)
+    return last.rename(columns={"env": "task"})[["task", "method", "seed", "step", "goals", "collisions"]]
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--data", required=True, help="the evidence runs' training logs (ch5 aggregate)")
+    p.add_argument("--budget", required=True)
+    p.add_argument("--csv", required=True)
+    p.add_argument("--md", required=True)
+    args = p.parse_args(argv)
+    table = judge(per_seed(pd.read_csv(args.data)), CLAIMS)
+    intro = (
+        "Fig. 5.3: accumulated goals and collisions over each training run (the thesis gives curves only,"
+        " no numbers to put beside ours); ours - theirs is a difference of seed means in counts."
+    )
+    text = markdown(table, "Chapter 5 evidence", intro, args.budget, fmt="{:.1f}")
+    write_outputs(table, text, args.csv, args.md)
+
+
+if __name__ == "__main__":
+    main()

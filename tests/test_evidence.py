@@ -1,0 +1,176 @@
+"""The evidence tier: the `evidence` budget and runs in the workflow config, each chapter's claim table
+on synthetic per-seed values with a known answer, and the export of a finished build."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from chapters.ch3_mpc_guidance.evidence import per_seed as ch3_per_seed
+from chapters.ch3_mpc_guidance.evidence import with_thesis
+from chapters.ch4_formation.evidence import claim_table as ch4_claims
+from chapters.ch5_shield.evidence import CLAIMS as CH5_CLAIMS
+from chapters.ch5_shield.evidence import per_seed as ch5_per_seed
+from chapters.ch6_regulator.evidence import claim_table as ch6_claims
+from chapters.ch6_regulator.evidence import markdown as ch6_markdown
+from chapters.ch6_regulator.evidence import per_seed_finals
+from chapters.common.budget import load_workflow_config
+from chapters.common.claim_table import PairClaim, judge, markdown
+from chapters.common.config import ConfigError
+from chapters.common.evidence import assemble, export, manifest_of
+
+REPO = Path(__file__).resolve().parents[1]
+HOLDS, FAILS, OPEN = "holds", "does not hold", "not resolved at this budget"
+
+
+def test_every_chapter_has_an_evidence_budget_with_three_seeds_and_its_runs() -> None:
+    wf = load_workflow_config(REPO / "workflow" / "config.yaml")
+    for name, chapter in wf.chapters.items():
+        assert len(chapter.budgets["evidence"].seeds) >= 3, name
+        assert chapter.evidence is not None and chapter.spec("evidence") is chapter.evidence
+    with pytest.raises(ConfigError, match=r"unknown figure 'fig9_9'.*evidence"):
+        wf.chapters["ch6"].spec("fig9_9")
+
+
+def test_judge_gives_each_claim_its_verdict() -> None:
+    seeds = pd.DataFrame(
+        [{"task": "t", "method": m, "seed": s, "x": v} for m, vals in
+         {"a": [10, 11, 12], "b": [1, 2, 3], "c": [1, 12, 5]}.items() for s, v in enumerate(vals)]
+    )  # fmt: skip
+    claims = [
+        PairClaim("a above b", "a", "b", "x", "higher"),
+        PairClaim("a below b", "a", "b", "x", "lower"),
+        PairClaim("a above c", "a", "c", "x", "higher"),
+        PairClaim("a above d", "a", "d", "x", "higher"),  # no runs of d: no row
+    ]
+    table = judge(seeds, claims)
+    assert list(table["verdict"]) == [HOLDS, FAILS, OPEN]
+    assert table.iloc[0]["diff"] == pytest.approx(9.0)
+    text = markdown(table, "T", "intro", "evidence")
+    assert "budget `evidence`" in text and "a above b (1 cases): holds: 1" in text
+
+
+def test_one_seed_is_never_a_verdict() -> None:
+    seeds = pd.DataFrame([{"task": "t", "method": "a", "seed": 0, "x": 10.0},
+                          {"task": "t", "method": "b", "seed": 0, "x": 0.0}])  # fmt: skip
+    table = judge(seeds, [PairClaim("a above b", "a", "b", "x", "higher")])
+    assert table.iloc[0]["verdict"] == OPEN and "no interval" in markdown(table, "T", "", "smoke")
+
+
+def _ch6_log(method: str, seed: int, ret: float, cost: float) -> pd.DataFrame:
+    steps = np.arange(500, 10_001, 500)
+    return pd.DataFrame({"task": "Ant", "method": method, "seed": seed, "step": steps,
+                         "episode_return": np.linspace(0, ret, len(steps)),
+                         "cumulative_cost": np.linspace(0, cost, len(steps))})  # fmt: skip
+
+
+def test_ch6_claim_needs_lower_cost_and_comparable_return() -> None:
+    rng = np.random.default_rng(0)
+    runs = []
+    for s in range(3):
+        runs += [
+            _ch6_log("sac_reg", s, 1000 + rng.normal(0, 5), 10 + s),  # low cost, high return
+            _ch6_log("ppo_pid", s, 960 + rng.normal(0, 5), 500 + 10 * s),  # 4 % less return, 50x cost
+            _ch6_log("simmer", s, 2000 + rng.normal(0, 5), 600 + s),  # far more return
+        ]
+    finals = per_seed_finals(pd.concat(runs))
+    assert len(finals) == 9 and finals["steps"].eq(10_000).all()
+    table = ch6_claims(finals).set_index("baseline")
+    assert table.loc["ppo_pid", "verdict"] == HOLDS
+    assert table.loc["simmer", "cost_verdict"] == HOLDS and table.loc["simmer", "return_verdict"] == FAILS
+    assert table.loc["simmer", "verdict"] == FAILS
+    assert "sac_reg** vs 2 baselines" in ch6_markdown(table.reset_index(), "evidence")
+
+
+def test_ch3_claims_read_the_thesis_values_beside_ours() -> None:
+    evals = pd.DataFrame(
+        [{"method": m, "variant": "default", "world": "static", "seed": s, "budget": "evidence",
+          "success_rate": r + 0.01 * s} for m, r in {"sac": 0.1, "mpc_sac": 0.5, "gps": 0.9}.items()
+         for s in range(3)]
+    )  # fmt: skip
+    from chapters.ch3_mpc_guidance.evidence import CLAIMS
+
+    table = with_thesis(judge(ch3_per_seed(evals), CLAIMS))
+    assert list(table["verdict"]) == [HOLDS, HOLDS, FAILS]  # MPC_SAC 40 points below GPS: not comparable
+    assert table.iloc[0]["thesis"] == "97.2 % / 52.5 %"  # Table 3.3, static (reference/thesis_values.yaml)
+
+
+def test_ch4_filtered_runs_must_never_collide() -> None:
+    rows = []
+    for method, coll in {
+        "ours": [0, 0, 0],
+        "att": [3, 5, 4],
+        "masac_mpc": [0, 1, 0],
+        "masac": [2, 2, 3],
+    }.items():
+        for seed, c in enumerate(coll):
+            for ep in range(8):
+                rows.append({"stage": "stage1", "method": method, "seed": seed, "step": 100 * (ep + 1),
+                             "collision": int(ep < c), "formation_error": 1.0, "goals": 0.0})  # fmt: skip
+    table = ch4_claims(pd.DataFrame(rows))
+    zero = table[table["claim"] == "filtered training never collides"].set_index("ours")["verdict"]
+    assert zero.to_dict() == {"ours": HOLDS, "masac_mpc": FAILS}
+    more = table[table["claim"] == "unfiltered training collides more"].set_index("ours")["verdict"]
+    assert more.to_dict() == {"att": HOLDS, "masac": HOLDS}
+    same = table[table["metric"] == "formation_error"]["verdict"]
+    assert list(same) == [OPEN]  # identical errors: the interval is [0, 0], which covers 0
+
+
+def test_ch5_per_seed_takes_the_last_logged_counts() -> None:
+    df = pd.DataFrame({"env": "a", "method": "ours", "seed": 0, "step": [500, 1000],
+                       "goals": [1, 4], "collisions": [2, 3]})  # fmt: skip
+    seeds = ch5_per_seed(df)
+    assert seeds[["task", "goals", "collisions"]].values.tolist() == [["a", 4, 3]]
+    assert {c.theirs for c in CH5_CLAIMS} == {"sac", "sac_lag", "sac_pid", "ours"}
+
+
+def _fake_run(root: Path, rel: str, commit: str, dirty: bool = False) -> Path:
+    run = root / "runs" / rel
+    run.mkdir(parents=True)
+    (run / "train.csv").write_text("step,x\n1,2\n")
+    (run / "model.zip").write_bytes(b"model")
+    (run / "ckpt").mkdir()
+    (run / "ckpt" / "state.json").write_text("{}")
+    (run / "provenance.json").write_text(json.dumps({"git": {"commit": commit, "dirty": dirty}}))
+    return run
+
+
+def test_export_ships_compact_outputs_and_flags_runs_of_other_commits(tmp_path: Path) -> None:
+    build = tmp_path / "results" / "evidence" / "ch9"
+    _fake_run(build, "t/a/seed0", "abc")
+    _fake_run(build, "t/a/seed1", "abc")
+    _fake_run(build, "t/b/seed0", "old")
+    _fake_run(build, "t/b/seed1", "abc", dirty=True)
+    (build / "evidence_claims.md").write_text("### claims\n")
+    (build / "evidence.csv").write_text("a\n")
+    (build / "fig9_1.csv").write_text("not evidence\n")
+    manifests = export(tmp_path / "results" / "evidence", tmp_path / "evidence", None)
+    dest = tmp_path / "evidence" / "ch9"
+    assert manifests["ch9"]["commit"] == "abc"
+    assert manifests["ch9"]["flagged"] == ["runs/t/b/seed0", "runs/t/b/seed1"]
+    assert (dest / "runs" / "t" / "a" / "seed0" / "train.csv").is_file()
+    assert not list(dest.rglob("model.zip")) and not list(dest.rglob("state.json"))
+    assert (dest / "evidence_claims.md").is_file() and not (dest / "fig9_1.csv").exists()
+    assert json.loads((dest / "manifest.json").read_text())["commit"] == "abc"
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(FileNotFoundError, match="no chapter with runs"):
+        export(tmp_path / "empty", tmp_path / "out", None)
+
+
+def test_manifest_without_commits_flags_every_run() -> None:
+    assert manifest_of({"r": {"commit": None, "dirty": None}}) == {
+        "commit": None, "runs": {"r": {"commit": None, "dirty": None}}, "flagged": ["r"]}  # fmt: skip
+
+
+def test_assemble_orders_the_chapters(tmp_path: Path) -> None:
+    for ch in ("ch6", "ch3"):
+        (tmp_path / ch).mkdir()
+        (tmp_path / ch / "evidence_claims.md").write_text(f"claims of {ch}\n")
+    text = assemble(
+        [tmp_path / "ch6" / "evidence_claims.md", tmp_path / "ch3" / "evidence_claims.md"], "smoke"
+    )
+    assert text.index("## ch3") < text.index("## ch6") and "Budget `smoke`" in text
