@@ -174,3 +174,15 @@ def test_assemble_orders_the_chapters(tmp_path: Path) -> None:
         [tmp_path / "ch6" / "evidence_claims.md", tmp_path / "ch3" / "evidence_claims.md"], "smoke"
     )
     assert text.index("## ch3") < text.index("## ch6") and "Budget `smoke`" in text
+
+
+def test_reproduction_report_shows_shipped_evidence_and_flags_other_commits(tmp_path: Path) -> None:
+    from chapters.common.reproduction import shipped_evidence
+
+    assert "None shipped yet" in "\n".join(shipped_evidence(tmp_path / "missing"))
+    (tmp_path / "ch6").mkdir()
+    (tmp_path / "ch6" / "evidence_claims.md").write_text("### Chapter 6 evidence\n| a | b |\n")
+    manifest = {"commit": "abc123", "runs": {}, "flagged": ["runs/Ant/simmer/seed2"]}
+    (tmp_path / "ch6" / "manifest.json").write_text(json.dumps(manifest))
+    text = "\n".join(shipped_evidence(tmp_path))
+    assert "commit `abc123`" in text and "`runs/Ant/simmer/seed2`" in text and "### Chapter 6 evidence" in text

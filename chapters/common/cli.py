@@ -16,7 +16,7 @@ def train_parser(description: str | None) -> argparse.ArgumentParser:
     """An argument parser with the shared training options; the chapter adds its own (method, task...)."""
     p = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seed", type=int, required=True)
-    p.add_argument("--budget", default="quick", help="budget level (smoke, quick, paper)")
+    p.add_argument("--budget", default="quick", help="budget level (smoke, quick, evidence, paper)")
     p.add_argument(
         "--budget-file",
         default="workflow/config.yaml",

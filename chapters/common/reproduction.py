@@ -71,7 +71,30 @@ def target_rows(targets: dict[str, list[str]], root: Path) -> list[str]:
     return rows
 
 
-def assemble(targets: dict[str, list[str]], sections: list[Path], budget: str, root: Path) -> str:
+def shipped_evidence(evidence: Path | None) -> list[str]:
+    """The committed evidence (`evidence/<chapter>/evidence_claims.md`), each with the commit that made its
+    runs and the runs made by another commit or a dirty tree (its `manifest.json`)."""
+    lines = ["## Shipped evidence (3 seeds, `budget=evidence`)", ""]
+    found = sorted(evidence.glob("*/evidence_claims.md")) if evidence and evidence.is_dir() else []
+    if not found:
+        return [*lines, "None shipped yet: `snakemake evidence --config budget=evidence -c2`, then"
+                " `python -m chapters.common.evidence export` (README, Evidence).", ""]  # fmt: skip
+    for claims in found:
+        manifest_path = claims.parent / "manifest.json"
+        manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
+        flagged = manifest.get("flagged") or []
+        note = f"runs made at commit `{manifest.get('commit') or 'unknown'}`"
+        if flagged:
+            note += f"; **{len(flagged)} run(s) made by another commit or a dirty tree**: " + ", ".join(
+                f"`{r}`" for r in flagged
+            )
+        lines += [f"`{claims.parent.name}`: {note}.", "", claims.read_text().rstrip(), ""]
+    return lines
+
+
+def assemble(
+    targets: dict[str, list[str]], sections: list[Path], budget: str, root: Path, evidence: Path | None = None
+) -> str:
     commit = git_info().get("commit") or "unknown"
     lines = [
         "# Reproduction report",
@@ -92,7 +115,7 @@ def assemble(targets: dict[str, list[str]], sections: list[Path], budget: str, r
     for chapter in targets:
         if chapter not in covered:
             lines += [f"## {chapter}", "", "No section yet: its targets are not in the workflow.", ""]
-    return "\n".join(lines)
+    return "\n".join(lines + shipped_evidence(evidence))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -101,10 +124,12 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--budget", required=True)
     p.add_argument("--sections", nargs="*", default=[], help="results/<budget>/<chapter>/reproduction.md")
     p.add_argument("--root", default=".", help="where figures/ and tables/ live")
+    p.add_argument("--evidence", default=None, help="the repository's evidence/ folder (shipped claims)")
     p.add_argument("--out", required=True)
     args = p.parse_args(argv)
     targets = load_yaml(args.targets)
-    text = assemble(targets, [Path(s) for s in args.sections], args.budget, Path(args.root))
+    evidence = Path(args.evidence) if args.evidence else None
+    text = assemble(targets, [Path(s) for s in args.sections], args.budget, Path(args.root), evidence)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(text)
 

@@ -14,7 +14,7 @@ rule reproduction_report:
         budget=BUDGET,
     shell:
         "exec > '{log}' 2>&1; {PY} -m chapters.common.reproduction --targets {input.targets} --budget {params.budget}"
-        " --sections {input.sections} --out {output}"
+        " --sections {input.sections} --evidence {REPO}/evidence --out {output}"
 
 
 # Aggregation, plots and tables are light: they run where snakemake runs, never as cluster jobs.
