@@ -185,4 +185,5 @@ def test_reproduction_report_shows_shipped_evidence_and_flags_other_commits(tmp_
     manifest = {"commit": "abc123", "runs": {}, "flagged": ["runs/Ant/simmer/seed2"]}
     (tmp_path / "ch6" / "manifest.json").write_text(json.dumps(manifest))
     text = "\n".join(shipped_evidence(tmp_path))
-    assert "commit `abc123`" in text and "`runs/Ant/simmer/seed2`" in text and "### Chapter 6 evidence" in text
+    assert "commit `abc123`" in text and "`runs/Ant/simmer/seed2`" in text
+    assert "### Chapter 6 evidence" in text

@@ -26,6 +26,26 @@ RUN_FILES = ("train.csv", "provenance.json", "config.json", "segments.jsonl", "e
 RUN_SUFFIXES = (".csv", ".json", ".jsonl")
 SKIP_PARTS = ("ckpt", "checkpoints", "replay", "buffer")  # never shipped (large, binary)
 MAX_FILE_BYTES = 5_000_000
+SHIPPED = Path(__file__).resolve().parents[2] / "evidence"  # the repository's committed evidence/
+
+
+def shipped_section(chapter_dir: Path) -> list[str]:
+    """One chapter's committed evidence (`evidence/<chapter>/`): the commit that made its runs, the runs
+    made by another commit or a dirty tree, and its claim table; a line saying so where none is shipped."""
+    claims = chapter_dir / "evidence_claims.md"
+    if not claims.is_file():
+        return [
+            f"No evidence shipped for `{chapter_dir.name}` yet: `snakemake evidence --config budget=evidence"
+            " -c2`, then `python -m chapters.common.evidence export` (README, Evidence)."
+        ]
+    manifest_path = chapter_dir / "manifest.json"
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
+    flagged = manifest.get("flagged") or []
+    note = f"`{chapter_dir.name}`: runs made at commit `{manifest.get('commit') or 'unknown'}`"
+    if flagged:
+        runs = ", ".join(f"`{r}`" for r in flagged)
+        note += f"; **{len(flagged)} run(s) made by another commit or a dirty tree**: {runs}"
+    return [f"{note}.", "", claims.read_text().rstrip()]
 
 
 def assemble(sections: list[Path], budget: str) -> str:

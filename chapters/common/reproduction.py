@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from chapters.common.config import load_yaml
+from chapters.common.evidence import shipped_section
 from chapters.common.plotting import provenance_path
 from chapters.common.provenance import git_info
 
@@ -72,23 +73,15 @@ def target_rows(targets: dict[str, list[str]], root: Path) -> list[str]:
 
 
 def shipped_evidence(evidence: Path | None) -> list[str]:
-    """The committed evidence (`evidence/<chapter>/evidence_claims.md`), each with the commit that made its
-    runs and the runs made by another commit or a dirty tree (its `manifest.json`)."""
+    """The committed evidence of every chapter (`evidence/<chapter>/evidence_claims.md`), each with the
+    commit that made its runs and the runs that another commit or a dirty tree made."""
     lines = ["## Shipped evidence (3 seeds, `budget=evidence`)", ""]
     found = sorted(evidence.glob("*/evidence_claims.md")) if evidence and evidence.is_dir() else []
     if not found:
         return [*lines, "None shipped yet: `snakemake evidence --config budget=evidence -c2`, then"
                 " `python -m chapters.common.evidence export` (README, Evidence).", ""]  # fmt: skip
     for claims in found:
-        manifest_path = claims.parent / "manifest.json"
-        manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
-        flagged = manifest.get("flagged") or []
-        note = f"runs made at commit `{manifest.get('commit') or 'unknown'}`"
-        if flagged:
-            note += f"; **{len(flagged)} run(s) made by another commit or a dirty tree**: " + ", ".join(
-                f"`{r}`" for r in flagged
-            )
-        lines += [f"`{claims.parent.name}`: {note}.", "", claims.read_text().rstrip(), ""]
+        lines += [*shipped_section(claims.parent), ""]
     return lines
 
 
