@@ -122,11 +122,10 @@ class ChapterWorkflow(StrictModel):
         methods, tasks = list(methods), list(tasks)
         specs = {**self.figures, **({"evidence": self.evidence} if self.evidence else {})}
         for name, spec in specs.items():
+            where = "evidence" if name == "evidence" else f"figures.{name}"
             for method in spec.methods:
-                where = "evidence" if name == "evidence" else f"figures.{name}"
                 check_choice(method, methods, f"method in {chapter}.{where}.methods")
             for task in spec.tasks:
-                where = "evidence" if name == "evidence" else f"figures.{name}"
                 check_choice(task, tasks, f"task in {chapter}.{where}.tasks")
         check_task_names(dict(self.budgets), tasks, chapter)
 
