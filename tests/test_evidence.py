@@ -192,6 +192,7 @@ def test_reproduction_report_shows_shipped_evidence_and_flags_other_commits(tmp_
 def test_a_typo_in_the_evidence_runs_fails_naming_the_key() -> None:
     wf = load_workflow_config(REPO / "workflow" / "config.yaml")
     ch6 = wf.chapters["ch6"].model_copy(deep=True)
+    ch6.figures = {}
     ch6.evidence.methods.append("sac_regg")
-    with pytest.raises(ConfigError, match=r"method in ch6\.evidence\.methods"):
-        ch6.check_names("ch6", ["sac_reg"], ["Ant", "Swimmer"])
+    with pytest.raises(ConfigError, match=r"unknown method in ch6\.evidence\.methods 'sac_regg'"):
+        ch6.check_names("ch6", ch6.evidence.methods[:-1], ch6.evidence.tasks)
