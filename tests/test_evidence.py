@@ -83,7 +83,7 @@ def test_ch6_claim_needs_lower_cost_and_comparable_return() -> None:
     assert table.loc["ppo_pid", "verdict"] == HOLDS
     assert table.loc["simmer", "cost_verdict"] == HOLDS and table.loc["simmer", "return_verdict"] == FAILS
     assert table.loc["simmer", "verdict"] == FAILS
-    assert "sac_reg** vs 2 baselines" in ch6_markdown(table.reset_index(), "evidence")
+    assert "`sac_reg` vs 2 baselines" in ch6_markdown(table.reset_index(), "evidence")
 
 
 def test_ch3_claims_read_the_thesis_values_beside_ours() -> None:

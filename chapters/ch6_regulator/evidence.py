@@ -116,7 +116,7 @@ def markdown(table: pd.DataFrame, budget: str) -> str:
         counts = part["verdict"].value_counts()
         shown = ", ".join(f"{v}: {int(counts.get(v, 0))}" for v in VERDICTS)
         lines.append(
-            f"- **{ours}** vs {part['baseline'].nunique()} baselines on {part['task'].nunique()}"
+            f"- `{ours}` vs {part['baseline'].nunique()} baselines on {part['task'].nunique()}"
             f" tasks ({len(part)} cells): {shown}"
         )
     lines += [
