@@ -12,12 +12,11 @@ Claims, per world (static, dynamic), from each run's 70-goal evaluation (`eval.j
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import pandas as pd
 
-from chapters.common.claim_table import PairClaim, judge, markdown, write_outputs
+from chapters.common.claim_table import PairClaim, evidence_cli, judge, markdown
 from chapters.common.config import load_yaml
 
 REFERENCE = Path(__file__).parent / "reference" / "thesis_values.yaml"
@@ -49,19 +48,18 @@ def with_thesis(table: pd.DataFrame, reference: Path = REFERENCE) -> pd.DataFram
     return table.assign(thesis=table.apply(cell, axis=1))
 
 
-def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--data", required=True, help="the evidence runs' evaluations (ch3 aggregate --kind eval)")
-    p.add_argument("--budget", required=True)
-    p.add_argument("--csv", required=True)
-    p.add_argument("--md", required=True)
-    args = p.parse_args(argv)
-    table = with_thesis(judge(per_seed(pd.read_csv(args.data)), CLAIMS))
+def build(evals: pd.DataFrame, budget: str) -> tuple[pd.DataFrame, str]:
+    """The claim table and its section from the evidence runs' evaluations (ch3 aggregate --kind eval)."""
+    table = with_thesis(judge(per_seed(evals), CLAIMS))
     intro = (
         "Table 3.3: success rates on the fixed 70-goal sequence of each world, one evaluation per trained"
         " run; ours - theirs is a difference of seed means in rate units (0.1 = 10 points)."
     )
-    write_outputs(table, markdown(table, "Chapter 3 evidence", intro, args.budget), args.csv, args.md)
+    return table, markdown(table, "Chapter 3 evidence", intro, budget)
+
+
+def main(argv: list[str] | None = None) -> None:
+    evidence_cli(build, __doc__, argv)
 
 
 if __name__ == "__main__":

@@ -13,11 +13,9 @@ Claims, per training stage, from each run's episode log (`train.csv`, one row pe
 
 from __future__ import annotations
 
-import argparse
-
 import pandas as pd
 
-from chapters.common.claim_table import PairClaim, judge, markdown, write_outputs
+from chapters.common.claim_table import PairClaim, evidence_cli, judge, markdown
 from chapters.common.intervals import MIN_SEEDS, VERDICTS
 
 FILTERED = {"ours": "att", "masac_mpc": "masac"}  # filtered method -> its unfiltered twin
@@ -89,21 +87,19 @@ def claim_table(episodes: pd.DataFrame) -> pd.DataFrame:
     return pd.concat([zero_collision_rows(seeds), judge(seeds, CLAIMS)], ignore_index=True)
 
 
-def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--data", required=True, help="the evidence runs' episode logs (ch4 aggregate)")
-    p.add_argument("--budget", required=True)
-    p.add_argument("--csv", required=True)
-    p.add_argument("--md", required=True)
-    args = p.parse_args(argv)
-    table = claim_table(pd.read_csv(args.data))
+def build(episodes: pd.DataFrame, budget: str) -> tuple[pd.DataFrame, str]:
+    """The claim table and its section from the evidence runs' episode logs (ch4 aggregate)."""
+    table = claim_table(episodes)
     intro = (
         "Sec. 4.6.1: training collisions per run, and formation error / goals per episode over the last"
         f" {LAST_FRAC:.0%} of each run's episodes. For 'never collides' the interval column shows the"
         " seeds' [min, max] count."
     )
-    text = markdown(table, "Chapter 4 evidence", intro, args.budget)
-    write_outputs(table, text, args.csv, args.md)
+    return table, markdown(table, "Chapter 4 evidence", intro, budget)
+
+
+def main(argv: list[str] | None = None) -> None:
+    evidence_cli(build, __doc__, argv)
 
 
 if __name__ == "__main__":

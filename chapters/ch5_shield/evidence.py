@@ -11,11 +11,9 @@ Claims, per arena, from each run's accumulated goals and collisions at its last 
 
 from __future__ import annotations
 
-import argparse
-
 import pandas as pd
 
-from chapters.common.claim_table import PairClaim, judge, markdown, write_outputs
+from chapters.common.claim_table import PairClaim, evidence_cli, judge, markdown
 
 BASELINES = ("sac", "sac_lag", "sac_pid")
 CLAIMS = [
@@ -38,20 +36,18 @@ def per_seed(df: pd.DataFrame) -> pd.DataFrame:
     return last.rename(columns={"env": "task"})[["task", "method", "seed", "step", "goals", "collisions"]]
 
 
-def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--data", required=True, help="the evidence runs' training logs (ch5 aggregate)")
-    p.add_argument("--budget", required=True)
-    p.add_argument("--csv", required=True)
-    p.add_argument("--md", required=True)
-    args = p.parse_args(argv)
-    table = judge(per_seed(pd.read_csv(args.data)), CLAIMS)
+def build(logs: pd.DataFrame, budget: str) -> tuple[pd.DataFrame, str]:
+    """The claim table and its section from the evidence runs' training logs (ch5 aggregate)."""
+    table = judge(per_seed(logs), CLAIMS)
     intro = (
         "Fig. 5.3: accumulated goals and collisions over each training run (the thesis gives curves only,"
         " no numbers to put beside ours); ours - theirs is a difference of seed means in counts."
     )
-    text = markdown(table, "Chapter 5 evidence", intro, args.budget, fmt="{:.1f}")
-    write_outputs(table, text, args.csv, args.md)
+    return table, markdown(table, "Chapter 5 evidence", intro, budget, fmt="{:.1f}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    evidence_cli(build, __doc__, argv)
 
 
 if __name__ == "__main__":

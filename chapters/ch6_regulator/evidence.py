@@ -14,11 +14,9 @@ and the cell holds only if both hold. Fewer than 3 seeds a side: "not resolved a
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 import pandas as pd
 
+from chapters.common.claim_table import evidence_cli
 from chapters.common.intervals import (
     VERDICTS,
     combine_verdicts,
@@ -135,18 +133,14 @@ def markdown(table: pd.DataFrame, budget: str) -> str:
     return "\n".join([*lines, ""])
 
 
+def build(logs: pd.DataFrame, budget: str) -> tuple[pd.DataFrame, str]:
+    """The claim table and its section from the evidence runs' training logs (ch6_aggregate)."""
+    table = claim_table(per_seed_finals(logs))
+    return table, markdown(table, budget)
+
+
 def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--data", required=True, help="the aggregated evidence CSV (ch6_aggregate, fig=evidence)")
-    p.add_argument("--budget", required=True)
-    p.add_argument("--csv", required=True)
-    p.add_argument("--md", required=True)
-    args = p.parse_args(argv)
-    table = claim_table(per_seed_finals(pd.read_csv(args.data)))
-    for out in (args.csv, args.md):
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-    table.to_csv(args.csv, index=False)
-    Path(args.md).write_text(markdown(table, args.budget))
+    evidence_cli(build, __doc__, argv)
 
 
 if __name__ == "__main__":

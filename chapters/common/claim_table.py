@@ -7,6 +7,8 @@ writes the Markdown table every chapter's evidence section uses.
 
 from __future__ import annotations
 
+import argparse
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -116,3 +118,18 @@ def write_outputs(table: pd.DataFrame, text: str, csv: str, md: str) -> None:
         Path(out).parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(csv, index=False)
     Path(md).write_text(text)
+
+
+def evidence_cli(
+    build: Callable[[pd.DataFrame, str], tuple[pd.DataFrame, str]], doc: str | None, argv: list[str] | None
+) -> None:
+    """A chapter's evidence entry point: `--data CSV --budget B --csv OUT --md OUT`; `build(data, budget)`
+    returns the claim table and its Markdown section."""
+    p = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--data", required=True, help="the evidence runs' aggregated CSV")
+    p.add_argument("--budget", required=True)
+    p.add_argument("--csv", required=True)
+    p.add_argument("--md", required=True)
+    args = p.parse_args(argv)
+    table, text = build(pd.read_csv(args.data), args.budget)
+    write_outputs(table, text, args.csv, args.md)
