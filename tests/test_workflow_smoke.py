@@ -192,4 +192,4 @@ def test_bad_budget_fails_before_any_job(tmp_path: Path) -> None:
     proc = _snakemake("-n", "figures/fig6_3.pdf", "--config", "budget=huge", cwd=tmp_path)
     assert proc.returncode != 0
     out = proc.stdout + proc.stderr
-    assert "'budget': Input should be 'smoke', 'quick' or 'paper' (got 'huge')" in out
+    assert "'budget': Input should be 'smoke', 'quick', 'evidence' or 'paper' (got 'huge')" in out
