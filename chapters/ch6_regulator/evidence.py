@@ -16,13 +16,10 @@ from __future__ import annotations
 
 import pandas as pd
 
-from chapters.common.claim_table import evidence_cli
+from chapters.common.claim_table import PairClaim, evidence_cli, judge
 from chapters.common.intervals import (
     VERDICTS,
     combine_verdicts,
-    diff_interval,
-    direction_verdict,
-    noninferior_verdict,
 )
 
 OURS = ("sac_reg", "td3_reg")
@@ -52,43 +49,39 @@ def per_seed_finals(df: pd.DataFrame, frac: float = FINAL_FRAC) -> pd.DataFrame:
 
 def claim_table(finals: pd.DataFrame, margin: float = RETURN_MARGIN) -> pd.DataFrame:
     """One row per (task, ours, baseline): both differences with intervals and the three verdicts."""
-    rows = []
     methods = list(dict.fromkeys(finals["method"]))
-    for task, at in finals.groupby("task", sort=False):
-        for ours in (m for m in OURS if m in methods):
-            mine = at[at["method"] == ours]
-            for base in (m for m in methods if m not in OURS):
-                theirs = at[at["method"] == base]
-                if mine.empty or theirs.empty:
-                    continue
-                cost = diff_interval(mine["cumulative_cost"], theirs["cumulative_cost"])
-                ret = diff_interval(mine["final_return"], theirs["final_return"])
-                cost_v = direction_verdict(cost, "lower")
-                tol = margin * abs(float(theirs["final_return"].mean()))
-                ret_v = noninferior_verdict(ret, "higher", tol)
-                rows.append(
-                    {
-                        "task": task,
-                        "ours": ours,
-                        "baseline": base,
-                        "seeds_ours": len(mine),
-                        "seeds_baseline": len(theirs),
-                        "cost_ours": float(mine["cumulative_cost"].mean()),
-                        "cost_baseline": float(theirs["cumulative_cost"].mean()),
-                        "cost_diff": cost.mean,
-                        "cost_lo": cost.lo,
-                        "cost_hi": cost.hi,
-                        "return_ours": float(mine["final_return"].mean()),
-                        "return_baseline": float(theirs["final_return"].mean()),
-                        "return_diff": ret.mean,
-                        "return_lo": ret.lo,
-                        "return_hi": ret.hi,
-                        "return_margin": tol,
-                        "cost_verdict": cost_v,
-                        "return_verdict": ret_v,
-                        "verdict": combine_verdicts([cost_v, ret_v]),
-                    }
-                )
+    claims = [
+        PairClaim(f"{ours}/{base}/{metric}", ours, base, metric, better, tol)
+        for ours in (m for m in OURS if m in methods)
+        for base in (m for m in methods if m not in OURS)
+        for metric, better, tol in (("cumulative_cost", "lower", 0.0), ("final_return", "higher", margin))
+    ]
+    judged = judge(finals, claims)
+    rows = []
+    for (_, cost), (_, ret) in zip(judged.iloc[::2].iterrows(), judged.iloc[1::2].iterrows(), strict=True):
+        rows.append(
+            {
+                "task": cost["task"],
+                "ours": cost["ours"],
+                "baseline": cost["theirs"],
+                "seeds_ours": cost["seeds_ours"],
+                "seeds_baseline": cost["seeds_theirs"],
+                "cost_ours": cost["mean_ours"],
+                "cost_baseline": cost["mean_theirs"],
+                "cost_diff": cost["diff"],
+                "cost_lo": cost["lo"],
+                "cost_hi": cost["hi"],
+                "return_ours": ret["mean_ours"],
+                "return_baseline": ret["mean_theirs"],
+                "return_diff": ret["diff"],
+                "return_lo": ret["lo"],
+                "return_hi": ret["hi"],
+                "return_margin": margin * abs(ret["mean_theirs"]),
+                "cost_verdict": cost["verdict"],
+                "return_verdict": ret["verdict"],
+                "verdict": combine_verdicts([cost["verdict"], ret["verdict"]]),
+            }
+        )
     return pd.DataFrame(rows)
 
 
