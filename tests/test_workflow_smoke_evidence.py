@@ -24,7 +24,8 @@ def test_evidence_pipeline_builds_and_exports_at_smoke(smoke_workdir: Path, tmp_
         table = pd.read_csv(smoke_workdir / "results" / "smoke" / chapter / "evidence_claims.csv")
         assert len(table) > 0 and set(table["verdict"]) <= VERDICTS, chapter
         # smoke has one seed: nothing may hold or fail on it, except a count that is already nonzero
-        judged = table[table["claim"] != "filtered training never collides"]
+        # (chapter 6's table has one row per task and pair, no claim column)
+        judged = table[table["claim"] != "filtered training never collides"] if "claim" in table else table
         assert set(judged["verdict"]) == {"not resolved at this budget"}, chapter
     manifests = export(smoke_workdir / "results" / "smoke", tmp_path / "evidence", None)
     assert set(manifests) >= {"ch3", "ch4", "ch5", "ch6"}
