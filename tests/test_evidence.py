@@ -128,14 +128,15 @@ def test_ch5_per_seed_takes_the_last_logged_counts() -> None:
     assert {c.theirs for c in CH5_CLAIMS} == {"sac", "sac_lag", "sac_pid", "ours"}
 
 
-def _fake_run(root: Path, rel: str, commit: str, dirty: bool = False) -> Path:
+def _fake_run(root: Path, rel: str, commit: str, dirty: bool = False, created: str | None = None) -> Path:
     run = root / "runs" / rel
     run.mkdir(parents=True)
     (run / "train.csv").write_text("step,x\n1,2\n")
     (run / "model.zip").write_bytes(b"model")
     (run / "ckpt").mkdir()
     (run / "ckpt" / "state.json").write_text("{}")
-    (run / "provenance.json").write_text(json.dumps({"git": {"commit": commit, "dirty": dirty}}))
+    prov = {"git": {"commit": commit, "dirty": dirty}, "created_utc": created}
+    (run / "provenance.json").write_text(json.dumps(prov))
     return run
 
 
@@ -159,6 +160,33 @@ def test_export_ships_compact_outputs_and_flags_runs_of_other_commits(tmp_path: 
     (tmp_path / "empty").mkdir()
     with pytest.raises(FileNotFoundError, match="no chapter with runs"):
         export(tmp_path / "empty", tmp_path / "out", None)
+
+
+def test_a_part_merges_beside_the_shipped_runs_and_the_newest_commit_is_stated(tmp_path: Path) -> None:
+    part1, part2 = tmp_path / "b1" / "ch9", tmp_path / "b2" / "ch9"
+    _fake_run(part1, "t/a/seed0", "old", created="2026-12-23T10:00:00+00:00")
+    _fake_run(part1, "t/a/seed1", "old", created="2026-12-23T11:00:00+00:00")
+    (part1 / "evidence_claims.md").write_text("### claims of part 1\n")
+    _fake_run(part2, "t/b/seed0", "new", created="2026-12-24T10:00:00+00:00")
+    (part2 / "evidence_claims.md").write_text("### claims of part 2 only\n")
+    export(tmp_path / "b1", tmp_path / "evidence", ["ch9"])
+    dest = tmp_path / "evidence" / "ch9"
+    assert (dest / "evidence_claims.md").is_file()
+    manifest = export(tmp_path / "b2", tmp_path / "evidence", ["ch9"], merge=True)["ch9"]
+    assert sorted(manifest["runs"]) == ["runs/t/a/seed0", "runs/t/a/seed1", "runs/t/b/seed0"]
+    assert manifest["commit"] == "new"  # the newest run's, though most runs are older
+    assert manifest["flagged"] == ["runs/t/a/seed0", "runs/t/a/seed1"]
+    assert manifest["changed_since"] == {"old": None}  # not commits git knows: it cannot tell
+    assert not (dest / "evidence_claims.md").exists()  # stale after a merge: rebuilt from the merged runs
+    manifest = export(tmp_path / "b2", tmp_path / "evidence", ["ch9"])["ch9"]  # a full build replaces
+    assert list(manifest["runs"]) == ["runs/t/b/seed0"] and not (dest / "runs" / "t" / "a").exists()
+
+
+def test_changed_files_lists_source_changes_between_commits() -> None:
+    from chapters.common.evidence import REPO, changed_files
+
+    assert changed_files("HEAD", "HEAD", REPO) == []
+    assert changed_files("no-such-commit", "HEAD", REPO) is None
 
 
 def test_manifest_without_commits_flags_every_run() -> None:
