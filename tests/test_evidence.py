@@ -226,10 +226,10 @@ def test_a_typo_in_the_evidence_runs_fails_naming_the_key() -> None:
         ch6.check_names("ch6", ch6.evidence.methods[:-1], ch6.evidence.tasks)
 
 
-#: per shipped chapter: its aggregate and evidence entry points, and the aggregate's extra arguments
+#: per shipped chapter: its aggregate and evidence entry points
 SHIPPED_CHAPTERS = {
-    "ch6": ("chapters.ch6_regulator.aggregate", "chapters.ch6_regulator.evidence", []),
-    "ch5": ("chapters.ch5_shield.aggregate", "chapters.ch5_shield.evidence", []),
+    "ch6": ("chapters.ch6_regulator.aggregate", "chapters.ch6_regulator.evidence"),
+    "ch5": ("chapters.ch5_shield.aggregate", "chapters.ch5_shield.evidence"),
 }
 
 
@@ -241,12 +241,12 @@ def test_the_shipped_claim_table_is_rebuilt_from_the_shipped_runs(chapter: str, 
     shipped = REPO / "evidence" / chapter
     if not (shipped / "evidence_claims.csv").is_file():
         pytest.skip(f"no evidence shipped for {chapter} yet")
-    agg_module, evidence_module, extra = SHIPPED_CHAPTERS[chapter]
+    agg_module, evidence_module = SHIPPED_CHAPTERS[chapter]
     aggregate, evidence = importlib.import_module(agg_module), importlib.import_module(evidence_module)
     runs = sorted(str(p.parent) for p in shipped.glob("runs/**/provenance.json"))
     manifest = json.loads((shipped / "manifest.json").read_text())
     assert sorted(manifest["runs"]) == sorted(str(Path(r).relative_to(shipped)) for r in runs)
-    aggregate.main([*extra, "--out", str(tmp_path / "evidence.csv"), *runs])
+    aggregate.main(["--out", str(tmp_path / "evidence.csv"), *runs])
     evidence.main(["--data", str(tmp_path / "evidence.csv"), "--budget", "evidence",
                    "--csv", str(tmp_path / "claims.csv"), "--md", str(tmp_path / "claims.md")])  # fmt: skip
     pd.testing.assert_frame_equal(

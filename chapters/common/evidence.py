@@ -130,10 +130,12 @@ def export_chapter(chapter_dir: Path, dest: Path, merge: bool = False) -> dict[s
                 (dest / rel).mkdir(parents=True, exist_ok=True)
                 shutil.copy2(f, dest / rel / f.name)
     dest.mkdir(parents=True, exist_ok=True)
-    for f in _aggregated(dest) if merge else []:
-        f.unlink()
-    for f in [] if merge else _aggregated(chapter_dir):
-        shutil.copy2(f, dest / f.name)
+    if merge:  # the part's own tables cover only its runs; the chapter's must be rebuilt from all of them
+        for f in _aggregated(dest):
+            f.unlink()
+    else:
+        for f in _aggregated(chapter_dir):
+            shutil.copy2(f, dest / f.name)
     runs = {str(run.relative_to(dest)): _run_record(run) for run in _run_dirs(dest)}
     manifest = manifest_of(runs, REPO)
     write_json_atomic(dest / "manifest.json", manifest)
