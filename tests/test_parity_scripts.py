@@ -5,7 +5,9 @@ None of these needs the reference venv (OmniSafe / Safety-Gymnasium).
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -94,6 +96,34 @@ def test_side_band_and_plot(tmp_path):
     assert np.all(lo <= mean) and np.all(mean <= hi) and hi[-1] == pytest.approx(120.0)
     curves.plot(rows, tmp_path / "curves.png", "synthetic", cost_limit=25.0)
     assert (tmp_path / "curves.png").stat().st_size > 0
+
+
+MEASURED = Path(__file__).resolve().parents[1] / "bench" / "parity" / "measured"
+
+
+@pytest.mark.parametrize("run", ["ppo_pid_102k", "simmer_102k", "sac_lag_30k"])
+def test_committed_parity_runs_replot_and_their_summary_matches_their_curves(tmp_path, run):
+    """The three pairs the issue names: the shipped curves redraw, and the shipped verdict is what the
+    shipped curves give (summary.json was not edited by hand)."""
+    rows = curves.read_merged(MEASURED / run / "curves.csv")
+    assert {r["side"] for r in rows} == set(curves.SIDES)
+    summary = json.loads((MEASURED / run / "summary.json").read_text())
+    again = curves.summarize(rows, summary["final_window_frac"])
+    assert again["within_reference_spread"] == summary["within_reference_spread"] == "yes"
+    for side in curves.SIDES:
+        for metric in curves.METRICS:
+            shipped = summary["sides"][side][metric]["mean"]
+            assert again["sides"][side][metric]["mean"] == pytest.approx(shipped)
+    out = curves.replot(MEASURED / run, tmp_path / f"{run}.png")
+    assert out.stat().st_size > 0
+
+
+def test_replot_names_what_is_missing(tmp_path):
+    with pytest.raises(FileNotFoundError, match=r"curves\.csv"):
+        curves.replot(tmp_path)
+    (tmp_path / "curves.csv").write_text("side,seed,step\nours,0,1\n")
+    with pytest.raises(ValueError, match="missing columns"):
+        curves.read_merged(tmp_path / "curves.csv")
 
 
 def _dump(rng: np.random.Generator, k: int = 20, obs_dim: int = 17) -> dict[str, np.ndarray]:

@@ -1,5 +1,8 @@
 """Learning curves of both sides of an algorithm-parity run: merge, final-window summary, verdict, plot.
 
+``python -m bench.parity.curves DIR [DIR ...]`` redraws ``DIR/curves.png`` from a run's committed
+``curves.csv`` and ``summary.json`` (e.g. every folder under ``bench/parity/measured/``), no rerun needed.
+
 A curve row is ``(side, seed, env_steps, episode_return, episode_cost)``; ``side`` is ``ours`` or
 ``reference``.  Each side logs a running mean over its recent episodes (ours: the last 5, OmniSafe:
 ``Metrics/EpRet`` over its logger window), so the final window averages those rows.
@@ -7,7 +10,9 @@ A curve row is ``(side, seed, env_steps, episode_return, episode_cost)``; ``side
 
 from __future__ import annotations
 
+import argparse
 import csv
+import json
 import math
 from collections import defaultdict
 from pathlib import Path
@@ -39,6 +44,31 @@ def read_curve(
             }
             for r in csv.DictReader(fh)
         ]
+
+
+def read_merged(path: str | Path) -> list[Row]:
+    """A merged ``curves.csv`` (as `write_curves` wrote it) back as curve rows."""
+    with Path(path).open(newline="") as fh:
+        reader = csv.DictReader(fh)
+        missing = [c for c in COLUMNS if c not in (reader.fieldnames or [])]
+        if missing:
+            raise ValueError(
+                f"{path}: not a parity curves.csv, missing columns {missing}; expected {list(COLUMNS)}"
+            )
+        rows = [
+            {
+                "side": r["side"],
+                "seed": int(r["seed"]),
+                "env_steps": int(float(r["env_steps"])),
+                "episode_return": _float(r["episode_return"]),
+                "episode_cost": _float(r["episode_cost"]),
+            }
+            for r in reader
+        ]
+    bad = sorted({r["side"] for r in rows} - set(SIDES))
+    if bad:
+        raise ValueError(f"{path}: unknown side(s) {bad}; valid: {list(SIDES)}")
+    return rows
 
 
 def _float(value: str | None) -> float:
@@ -191,3 +221,36 @@ def plot(rows: list[Row], path: str | Path, title: str, cost_limit: float | None
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def replot(run_dir: str | Path, out: str | Path | None = None) -> Path:
+    """Redraw a parity run's plot from its ``curves.csv``, titled from its ``summary.json`` (algorithm,
+    reference, task, steps); the cost limit line comes from the recorded config when it names one."""
+    run_dir = Path(run_dir)
+    csv_path, summary_path = run_dir / "curves.csv", run_dir / "summary.json"
+    for f in (csv_path, summary_path):
+        if not f.is_file():
+            raise FileNotFoundError(f"{f} not found: a parity run folder holds curves.csv and summary.json")
+    s = json.loads(summary_path.read_text())
+    sb3 = (s.get("our_config") or {}).get("sb3") or {}
+    limit = sb3.get("cost_limit", sb3.get("safety_budget"))
+    title = f"{s['algo']} vs OmniSafe {s['reference_algo']} on {s['env_id']}, {int(s['steps']):,} steps"
+    target = Path(out) if out is not None else run_dir / "curves.png"
+    plot(read_merged(csv_path), target, title, None if limit is None else float(limit))
+    return target
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description="Redraw parity plots from committed curves.csv + summary.json.")
+    p.add_argument("run_dirs", nargs="+", help="parity run folders, e.g. bench/parity/measured/*/")
+    p.add_argument(
+        "--out-dir", default=None, help="write <out-dir>/<run name>.png instead of <run>/curves.png"
+    )
+    args = p.parse_args(argv)
+    for d in args.run_dirs:
+        out = None if args.out_dir is None else Path(args.out_dir) / f"{Path(d).resolve().name}.png"
+        print(replot(d, out))
+
+
+if __name__ == "__main__":
+    main()
