@@ -128,6 +128,30 @@ def test_ch5_per_seed_takes_the_last_logged_counts() -> None:
     assert {c.theirs for c in CH5_CLAIMS} == {"sac", "sac_lag", "sac_pid", "ours"}
 
 
+def test_ch5_claims_do_not_depend_on_the_order_of_the_logs() -> None:
+    """Runs ending at the same step once came out in the sort's (unstable) order, which moved the
+    seeds inside each bootstrap and the arenas in the table: the table must be a function of the runs."""
+    rows = [
+        {"env": env, "method": m, "seed": k, "step": step, "goals": g + k + step // 500, "collisions": c + k}
+        for env in ("a", "b")
+        for m, g, c in (
+            ("ours", 5, 1),
+            ("sac", 9, 6),
+            ("sac_lag", 8, 7),
+            ("sac_pid", 2, 9),
+            ("mpc_tuned", 4, 0),
+        )
+        for k in range(3)
+        for step in (500, 1000)
+    ]
+    df = pd.DataFrame(rows)
+    first = judge(ch5_per_seed(df), CH5_CLAIMS)
+    for state in range(3):
+        shuffled = judge(ch5_per_seed(df.sample(frac=1.0, random_state=state)), CH5_CLAIMS)
+        pd.testing.assert_frame_equal(first, shuffled)
+    assert list(dict.fromkeys(first["task"])) == ["a", "b"]
+
+
 def _fake_run(root: Path, rel: str, commit: str, dirty: bool = False, created: str | None = None) -> Path:
     run = root / "runs" / rel
     run.mkdir(parents=True)
@@ -226,10 +250,20 @@ def test_a_typo_in_the_evidence_runs_fails_naming_the_key() -> None:
         ch6.check_names("ch6", ch6.evidence.methods[:-1], ch6.evidence.tasks)
 
 
-#: per shipped chapter: its aggregate and evidence entry points
+def _run_dirs(runs: list[str]) -> list[str]:
+    return runs
+
+
+def _eval_files(runs: list[str]) -> list[str]:
+    """Chapter 3 aggregates each run's goal evaluation (its workflow rule: `--kind eval` on eval.json)."""
+    return ["--kind", "eval", *(f"{r}/eval.json" for r in runs)]
+
+
+#: per shipped chapter: its aggregate and evidence entry points, and the aggregate's inputs from run dirs
 SHIPPED_CHAPTERS = {
-    "ch6": ("chapters.ch6_regulator.aggregate", "chapters.ch6_regulator.evidence"),
-    "ch5": ("chapters.ch5_shield.aggregate", "chapters.ch5_shield.evidence"),
+    "ch6": ("chapters.ch6_regulator.aggregate", "chapters.ch6_regulator.evidence", _run_dirs),
+    "ch5": ("chapters.ch5_shield.aggregate", "chapters.ch5_shield.evidence", _run_dirs),
+    "ch3": ("chapters.ch3_mpc_guidance.aggregate", "chapters.ch3_mpc_guidance.evidence", _eval_files),
 }
 
 
@@ -241,12 +275,12 @@ def test_the_shipped_claim_table_is_rebuilt_from_the_shipped_runs(chapter: str, 
     shipped = REPO / "evidence" / chapter
     if not (shipped / "evidence_claims.csv").is_file():
         pytest.skip(f"no evidence shipped for {chapter} yet")
-    agg_module, evidence_module = SHIPPED_CHAPTERS[chapter]
+    agg_module, evidence_module, agg_inputs = SHIPPED_CHAPTERS[chapter]
     aggregate, evidence = importlib.import_module(agg_module), importlib.import_module(evidence_module)
     runs = sorted(str(p.parent) for p in shipped.glob("runs/**/provenance.json"))
     manifest = json.loads((shipped / "manifest.json").read_text())
     assert sorted(manifest["runs"]) == sorted(str(Path(r).relative_to(shipped)) for r in runs)
-    aggregate.main(["--out", str(tmp_path / "evidence.csv"), *runs])
+    aggregate.main(["--out", str(tmp_path / "evidence.csv"), *agg_inputs(runs)])
     evidence.main(["--data", str(tmp_path / "evidence.csv"), "--budget", "evidence",
                    "--csv", str(tmp_path / "claims.csv"), "--md", str(tmp_path / "claims.md")])  # fmt: skip
     pd.testing.assert_frame_equal(
