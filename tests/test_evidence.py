@@ -152,6 +152,21 @@ def test_ch5_claims_do_not_depend_on_the_order_of_the_logs() -> None:
     assert list(dict.fromkeys(first["task"])) == ["a", "b"]
 
 
+def test_ch3_claims_do_not_depend_on_the_order_of_the_evaluations() -> None:
+    """The workflow lists runs in config order, a rebuild from `evidence/` in path order: same table."""
+    from chapters.ch3_mpc_guidance.evidence import CLAIMS
+
+    evals = pd.DataFrame(
+        [{"method": m, "variant": "default", "world": w, "seed": k, "success_rate": r + 0.07 * k * (k - 1)}
+         for w in ("static", "dynamic") for m, r in {"sac": 0.1, "mpc_sac": 0.3, "gps": 0.5}.items()
+         for k in range(3)]
+    )  # fmt: skip
+    first = judge(ch3_per_seed(evals), CLAIMS)
+    for state in range(3):
+        shuffled = judge(ch3_per_seed(evals.sample(frac=1.0, random_state=state)), CLAIMS)
+        pd.testing.assert_frame_equal(first, shuffled)
+
+
 def _fake_run(root: Path, rel: str, commit: str, dirty: bool = False, created: str | None = None) -> Path:
     run = root / "runs" / rel
     run.mkdir(parents=True)
