@@ -34,16 +34,17 @@ def read_curve(
     """One run's log as curve rows (columns named by the caller; NaN rows, e.g. before the first episode
     ends, are kept so both sides show the same x range)."""
     with Path(path).open(newline="") as fh:
-        return [
-            {
-                "side": side,
-                "seed": int(seed),
-                "env_steps": int(float(r[step_col])),
-                "episode_return": _float(r.get(return_col)),
-                "episode_cost": _float(r.get(cost_col)),
-            }
-            for r in csv.DictReader(fh)
-        ]
+        return [_row(side, seed, r[step_col], r.get(return_col), r.get(cost_col)) for r in csv.DictReader(fh)]
+
+
+def _row(side: str, seed: int | str, steps: str, ret: str | None, cost: str | None) -> Row:
+    return {
+        "side": side,
+        "seed": int(seed),
+        "env_steps": int(float(steps)),
+        "episode_return": _float(ret),
+        "episode_cost": _float(cost),
+    }
 
 
 def read_merged(path: str | Path) -> list[Row]:
@@ -55,16 +56,7 @@ def read_merged(path: str | Path) -> list[Row]:
             raise ValueError(
                 f"{path}: not a parity curves.csv, missing columns {missing}; expected {list(COLUMNS)}"
             )
-        rows = [
-            {
-                "side": r["side"],
-                "seed": int(r["seed"]),
-                "env_steps": int(float(r["env_steps"])),
-                "episode_return": _float(r["episode_return"]),
-                "episode_cost": _float(r["episode_cost"]),
-            }
-            for r in reader
-        ]
+        rows = [_row(*(r[c] for c in COLUMNS)) for r in reader]
     bad = sorted({r["side"] for r in rows} - set(SIDES))
     if bad:
         raise ValueError(f"{path}: unknown side(s) {bad}; valid: {list(SIDES)}")

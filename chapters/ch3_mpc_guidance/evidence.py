@@ -29,11 +29,9 @@ CLAIMS = [
 
 
 def per_seed(evals: pd.DataFrame) -> pd.DataFrame:
-    """One row per (world, method, seed) of the default variants, with the task column the claims use,
-    ordered by world, method and seed whatever order the evaluations came in (a rebuild is identical)."""
+    """One row per (world, method, seed) of the default variants, with the task column the claims use."""
     rows = evals[evals["variant"] == "default"] if "variant" in evals else evals
-    rows = rows.rename(columns={"world": "task"}).sort_values(["task", "method", "seed"], kind="stable")
-    return rows.reset_index(drop=True)
+    return rows.rename(columns={"world": "task"})
 
 
 def with_thesis(table: pd.DataFrame, reference: Path = REFERENCE) -> pd.DataFrame:

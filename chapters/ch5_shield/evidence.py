@@ -31,11 +31,10 @@ CLAIMS = [
 
 
 def per_seed(df: pd.DataFrame) -> pd.DataFrame:
-    """One row per (arena, method, seed): accumulated goals and collisions at the run's last logged step,
-    ordered by arena, method and seed whatever order the logs came in (so a rebuild gives the same table)."""
+    """One row per (arena, method, seed): accumulated goals and collisions at the run's last logged step
+    (`judge` orders the rows)."""
     last = df.sort_values("step", kind="stable").groupby(["method", "env", "seed"]).tail(1)
-    last = last.rename(columns={"env": "task"}).sort_values(["task", "method", "seed"], kind="stable")
-    return last[["task", "method", "seed", "step", "goals", "collisions"]].reset_index(drop=True)
+    return last.rename(columns={"env": "task"})[["task", "method", "seed", "step", "goals", "collisions"]]
 
 
 def build(logs: pd.DataFrame, budget: str) -> tuple[pd.DataFrame, str]:

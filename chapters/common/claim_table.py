@@ -38,7 +38,11 @@ class PairClaim:
 
 def judge(per_seed: pd.DataFrame, claims: list[PairClaim], task_col: str = "task") -> pd.DataFrame:
     """One row per (claim, task): both means, ours - theirs with its interval, seeds a side, verdict.
-    `per_seed` has one row per (task, method, seed) with the claims' metric columns."""
+    `per_seed` has one row per (task, method, seed) with the claims' metric columns. Rows are first put in
+    (task, method, seed) order, so the table (and the seeds' order inside each bootstrap) does not depend
+    on the order the runs were read in: a rebuild from `evidence/` equals the workflow's table."""
+    keys = [k for k in (task_col, "method", "seed") if k in per_seed.columns]
+    per_seed = per_seed.sort_values(keys, kind="stable")
     rows = []
     for task, at in per_seed.groupby(task_col, sort=False):
         for c in claims:
