@@ -4,9 +4,12 @@
 
 Off-policy methods (SAC-Reg, TD3-Reg, SEditor, SAC-Lag/PID, SAC/TD3) are timed per gradient step (batch
 256, a buffer filled with random transitions) against SB3's own SAC; on-policy methods (PPO-PID, SIMMER,
-RESPO, SRCPO) per update of one 2,048-step rollout against SB3 PPO with PPO-PID's settings. Each
-method's own config (`configs/ch6.yaml`) is used, except rollouts fixed at 2,048 steps so updates are
-comparable. Only `train()` is timed, never env stepping. One torch thread.
+RESPO) per update of one 2,048-step rollout against SB3 PPO with PPO-PID's settings. SRCPO is off-policy
+but updates once per rollout of its config's `n_steps` (1,000), from the newest `n_update_steps`
+(10,000) transitions: it is timed per update of its own config, after enough warm-up rollouts to fill
+those transitions, beside the same PPO row. Each method's own config (`configs/ch6.yaml`) is used,
+except on-policy rollouts fixed at 2,048 steps so updates are comparable. Only `train()` is timed, never
+env stepping. One torch thread.
 
 --savings on/off/both: the exact CPU savings of issue 17 (`chapters/common/exact_speedups.py`) on,
 off, or both side by side (`sac` is ExactSAC, `td3 (savings on)` ExactTD3: SB3's SAC/TD3 with them).
@@ -38,7 +41,8 @@ from chapters.common.budget import Budget
 from chapters.common.exact_speedups import ExactSpeedupsMixin, ExactTD3
 
 OFF_POLICY = ("sac_reg", "td3_reg", "seditor", "sac_lag", "sac_pid", "sac")
-ON_POLICY = ("ppo_pid", "simmer", "respo", "srcpo")
+ON_POLICY = ("ppo_pid", "simmer", "respo")
+PER_ROLLOUT = ("srcpo",)  # off-policy, one update per rollout of its own n_steps (timed per update)
 ROLLOUT = 2048
 SAVINGS = {"on": (True,), "off": (False,), "both": (False, True)}
 
@@ -58,7 +62,8 @@ def _model(
     settings, or PPO-PID's PPO)."""
     cfg = load_config()
     name = method or ("ppo_pid" if on_policy else "sac_reg")
-    overrides: dict[str, Any] = {"sb3": {"n_steps": ROLLOUT}} if on_policy else {"sb3": {}}
+    fixed_rollout = on_policy and name not in PER_ROLLOUT
+    overrides: dict[str, Any] = {"sb3": {"n_steps": ROLLOUT}} if fixed_rollout else {"sb3": {}}
     if name == "respo":  # full-batch updates over the (shortened) rollout
         overrides["sb3"]["batch_size"] = ROLLOUT
     if exact is not None:
@@ -131,19 +136,34 @@ def matmul_peak(n: int = 2048, repeats: int = 3) -> float:
     return 2 * n**3 / best
 
 
+def rollout_steps(model: BaseAlgorithm) -> int:
+    """Env steps between two updates: SRCPO's `rollout_steps` (its config's n_steps; SB3's off-policy
+    `n_steps` is the n-step return), else PPO's `n_steps`."""
+    return int(getattr(model, "rollout_steps", None) or model.n_steps)  # type: ignore[attr-defined]
+
+
+def warmup_rollouts(model: BaseAlgorithm) -> int:
+    """Untimed rollouts before the timed ones: enough for SRCPO's policy step to see its full
+    `n_update_steps` window (0 for the on-policy methods, whose update uses one rollout)."""
+    window = getattr(model, "n_update_steps", 0)
+    return -(-window // rollout_steps(model))
+
+
 def time_on_policy(model: BaseAlgorithm, repeats: int) -> float:
-    """Seconds per update of one rollout: `train()` timed inside learn() over `repeats` fresh rollouts."""
+    """Seconds per update of one rollout: `train()` timed inside learn() over `repeats` fresh rollouts
+    (after `warmup_rollouts` untimed ones)."""
     times: list[float] = []
     train = model.train
 
-    def timed_train() -> None:
+    def timed_train(*args: Any, **kwargs: Any) -> None:  # off-policy learn() passes the step counts
         t0 = time.perf_counter()
-        train()
+        train(*args, **kwargs)
         times.append(time.perf_counter() - t0)
 
     model.train = timed_train  # type: ignore[method-assign]
-    model.learn(repeats * model.n_steps)
-    return float(np.median(times))
+    warmup = warmup_rollouts(model)
+    model.learn((warmup + repeats) * rollout_steps(model))
+    return float(np.median(times[warmup:]))
 
 
 def off_policy_rows(
@@ -206,11 +226,13 @@ def main() -> None:
     if not args.no_on_policy:
         base = time_on_policy(_model(None, args.task, True), args.repeats)
         rows.append(
-            {"method": "SB3 PPO", "kind": f"per {ROLLOUT}-step update", "seconds": base, "ratio": 1.0}
+            {"method": "SB3 PPO", "kind": f"per {ROLLOUT:,}-step update", "seconds": base, "ratio": 1.0}
         )
-        for m in ON_POLICY:
-            t = time_on_policy(_model(m, args.task, True), args.repeats)
-            rows.append({"method": m, "kind": f"per {ROLLOUT}-step update", "seconds": t, "ratio": t / base})
+        for m in (*ON_POLICY, *PER_ROLLOUT):
+            model = _model(m, args.task, True)
+            t = time_on_policy(model, args.repeats)
+            kind = f"per {rollout_steps(model):,}-step update"
+            rows.append({"method": m, "kind": kind, "seconds": t, "ratio": t / base})
     print(f"{args.task}, one torch thread, median of {args.repeats} (off-policy interleaved)")
     print(f"{'method':>30} | {'unit':>22} | {'ms':>9} | ratio | cpu ms | cpu ratio | GFLOP | % peak (cpu)")
     for r in rows:

@@ -279,6 +279,7 @@ SHIPPED_CHAPTERS = {
     "ch6": ("chapters.ch6_regulator.aggregate", "chapters.ch6_regulator.evidence", _run_dirs),
     "ch5": ("chapters.ch5_shield.aggregate", "chapters.ch5_shield.evidence", _run_dirs),
     "ch3": ("chapters.ch3_mpc_guidance.aggregate", "chapters.ch3_mpc_guidance.evidence", _eval_files),
+    "ch4": ("chapters.ch4_formation.aggregate", "chapters.ch4_formation.evidence", _run_dirs),
 }
 
 
