@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from chapters.common.running_moments import merge_moments
+
 
 class RunningCostNormalizer:
     """Scalar running mean/std normaliser with OmniSafe's update, floor and clip."""
@@ -29,16 +31,10 @@ class RunningCostNormalizer:
         x = np.asarray(costs, dtype=np.float64).reshape(-1)
         if x.size == 0:
             return
-        n, mean = x.size, float(x.mean())
-        sq = float(((x - mean) ** 2).sum())
-        if self.count == 0:
-            self.count, self.mean, self.sumsq = n, mean, sq
-            return
-        total = self.count + n
-        delta = mean - self.mean
-        self.mean += delta * n / total
-        self.sumsq += sq + delta**2 * self.count * n / total
-        self.count = total
+        mean = float(x.mean())
+        self.count, self.mean, self.sumsq = merge_moments(
+            self.count, self.mean, self.sumsq, x.size, mean, float(((x - mean) ** 2).sum())
+        )
 
     def normalize(self, costs: np.ndarray) -> np.ndarray:
         """Push `costs`, then return them normalised (raw while fewer than two costs have been seen)."""

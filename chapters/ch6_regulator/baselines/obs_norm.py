@@ -26,6 +26,8 @@ import torch as th
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
+from chapters.common.running_moments import merge_moments
+
 #: extractor kwargs that reproduce OmniSafe's observation normaliser (omnisafe/envs/wrapper.py)
 OMNISAFE_OBS_NORM = {"clip": 5.0, "eps": 0.0, "std_floor": 1e-2, "identity_until_update": True}
 
@@ -88,15 +90,9 @@ class RunningNormExtractor(BaseFeaturesExtractor):
         n, b_mean = len(x), x.mean(0)
         b_sq = ((x - b_mean) ** 2).sum(0)
         count = float(self.count)
-        if count < 1.0:  # no statistics yet
-            mean, sumsq, total = b_mean, b_sq, float(n)
-        else:
-            old_mean = self.mean.double()
-            old_sq = self.var.double() * (count - 1.0) if count > 1.0 else th.zeros_like(old_mean)
-            total = count + n
-            delta = b_mean - old_mean
-            mean = old_mean + delta * n / total
-            sumsq = old_sq + b_sq + delta**2 * count * n / total
+        old_mean = self.mean.double()
+        old_sq = self.var.double() * (count - 1.0) if count > 1.0 else th.zeros_like(old_mean)
+        total, mean, sumsq = merge_moments(count, old_mean, old_sq, float(n), b_mean, b_sq)
         self.mean.copy_(mean)
         if total > 1.0:
             self.var.copy_(sumsq / (total - 1.0))
