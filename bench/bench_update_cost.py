@@ -23,6 +23,7 @@ both reported; on a shared machine the CPU-time ratios are the ones to compare.
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import time
 from typing import Any
@@ -75,21 +76,33 @@ def _model(
     if method is not None:
         return build_model(mcfg, env, 0, _budget(10 * ROLLOUT), device="cpu")
     if on_policy:
-        kw = {k: v for k, v in mcfg.sb3.items() if k not in ("cost_limit", "pid_kwargs", "exact_speedups")}
         arch = {"net_arch": mcfg.policy.net_arch}
-        return PPO("MlpPolicy", env, seed=0, device="cpu", policy_kwargs=arch, **kw)
-    kw = {k: v for k, v in mcfg.sb3.items() if k != "buffer_size"}
+        return PPO("MlpPolicy", env, seed=0, device="cpu", policy_kwargs=arch, **sb3_kwargs(PPO, mcfg.sb3))
+    kw = {k: v for k, v in sb3_kwargs(SAC, mcfg.sb3).items() if k != "buffer_size"}
     return SAC(
         "MlpPolicy", env, seed=0, device="cpu", learning_starts=0, buffer_size=10_000,
         policy_kwargs={"net_arch": mcfg.policy.net_arch}, **kw,
     )  # fmt: skip
 
 
+def sb3_kwargs(algo: type[BaseAlgorithm], settings: dict[str, Any]) -> dict[str, Any]:
+    """The settings SB3's own `algo` takes; the method-specific rest (PPO-PID's cost and OmniSafe keys,
+    SAC-Reg's regulator keys) are named on stdout, so the plain reference says what it leaves out."""
+    params = inspect.signature(algo.__init__).parameters
+    kept = {k: v for k, v in settings.items() if k in params}
+    dropped = sorted(set(settings) - set(kept))
+    if dropped:
+        print(f"SB3 {algo.__name__} reference: not SB3 settings, left out: {', '.join(dropped)}")
+    return kept
+
+
 def _td3(task: str, exact: bool | None = None) -> TD3:
     """TD3 with TD3-Reg's settings: SB3's own (exact None) or `ExactTD3` with the savings on/off."""
     mcfg = resolve_method(load_config(), "td3_reg", task, algos=ALGOS)
     kw = {k: v for k, v in mcfg.sb3.items() if k != "buffer_size"}
-    if exact is not None:
+    if exact is None:
+        kw = sb3_kwargs(TD3, kw)
+    else:
         kw["exact_speedups"] = exact
     return (TD3 if exact is None else ExactTD3)(
         "MlpPolicy", make_task_env(task), seed=0, device="cpu", learning_starts=0, buffer_size=10_000,
