@@ -14,7 +14,7 @@ from chapters.ch4_formation import train as ch4_train
 from chapters.ch4_formation.config import Ch4Config, load_config
 from chapters.ch4_formation.evaluation import SUITES, run_trial, trials
 from chapters.ch4_formation.filtered import FilteredFormation
-from chapters.ch4_formation.methods import make_env
+from chapters.ch4_formation.methods import make_agent, make_env
 from chapters.common.budget import Budget
 from chapters.common.config import ConfigError, parse
 from chapters.common.run_dir import RunDir
@@ -170,6 +170,19 @@ def test_unknown_method_or_stage_names_the_valid_ones(cfg: Ch4Config) -> None:
         cfg.method("attmpc")
     with pytest.raises(ConfigError, match="stage1"):
         cfg.stage("stage3")
+
+
+def test_an_untrained_method_is_refused_with_the_trained_ones_listed(cfg: Ch4Config, tmp_path: Path) -> None:
+    budget = Budget(
+        total_timesteps=10, seeds=[0], learning_starts=5, log_every=5, eval_every=5, eval_episodes=1,
+        checkpoint_every=5,
+    )  # fmt: skip
+    for name in ("dmpc", "ours_nompc"):  # an MPC controller and a re-evaluation of ours: nothing to train
+        with pytest.raises(ValueError, match=r"not trained; valid: \['ours', 'att'"):
+            ch4_train.train(tmp_path / name, cfg, name, "stage1", 0, budget, "smoke", progress=False)
+        with pytest.raises(ValueError, match="not trained"):
+            make_agent(cfg, name, 0, None, 10)
+    assert cfg.trained_method("maddpg_mpc").algo == "maddpg"
 
 
 class Interrupt(Exception):

@@ -108,6 +108,14 @@ class Ch4Config(StrictModel):
     def method(self, name: str) -> MethodConfig:
         return self.methods[check_choice(name, self.methods, "method")]
 
+    def trained_method(self, name: str) -> MethodConfig:
+        """A method that trains an agent (has an `algo` other than DMPC); the error lists the valid ones."""
+        m = self.method(name)
+        if not m.trained:
+            valid = [k for k, v in self.methods.items() if v.trained]
+            raise ValueError(f"method '{name}' is not trained; valid: {valid}")
+        return m
+
     def stage(self, name: str) -> StageConfig:
         return self.stages[check_choice(name, self.stages, "stage")]
 

@@ -123,10 +123,11 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--out", default=None, help="write the rows as CSV")
     args = p.parse_args(argv)
     cfg = load_config(args.config)
-    m, st = cfg.method(args.method), cfg.stage(args.stage)
-    if not m.trained or m.algo is None:
-        valid = [k for k, v in cfg.methods.items() if v.trained]
-        raise SystemExit(f"method '{args.method}' is not trained; valid: {valid}")
+    try:
+        m, st = cfg.trained_method(args.method), cfg.stage(args.stage)
+    except ValueError as exc:
+        raise SystemExit(str(exc)) from None
+    assert m.algo is not None
     agent = load_agent(m.algo, Path(args.model))
     rows = rollout_endings(
         agent, cfg, st.scenario, bool(m.train_filter), args.episodes, args.max_steps,

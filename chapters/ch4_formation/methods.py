@@ -50,9 +50,7 @@ def make_env(
 
 def make_agent(cfg: Ch4Config, method: str, seed: int, buffer_size: int | None, learning_starts: int) -> Any:
     """A fresh MASAC (attention or MLP critic) or MADDPG for a trained method (Sec. 4.5 settings)."""
-    m = cfg.method(method)
-    if not m.trained:
-        raise ValueError(f"method '{method}' is not trained (algo {m.algo!r}, policy_from {m.policy_from!r})")
+    m = cfg.trained_method(method)
     assert m.algo is not None
     over = dict(cfg.agents.get(m.algo, {}))  # type: ignore[call-overload]
     if buffer_size is not None:

@@ -94,11 +94,7 @@ def train(
 
     The run directory is handled by the core's `RunSession` (lock, atomic checkpoints, per-segment
     provenance, segment time limit), exactly as for the SB3 chapters."""
-    m, st = cfg.method(method), cfg.stage(stage)
-    if not m.trained:
-        raise ValueError(
-            f"method '{method}' is not trained; valid: {[k for k, v in cfg.methods.items() if v.trained]}"
-        )
+    m, st = cfg.trained_method(method), cfg.stage(stage)
     config = {
         "chapter": "ch4",
         "method": method,
