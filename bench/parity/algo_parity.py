@@ -1,4 +1,4 @@
-"""Algorithm parity: one of our chapter-6 baselines and its OmniSafe 0.5.0 counterpart, same task,
+r"""Algorithm parity: one of our chapter-6 baselines and its OmniSafe 0.5.0 counterpart, same task,
 same env-step budget, same seeds; both learning curves in one CSV and one plot.
 
     python -m bench.parity.algo_parity --algo ppo_pid --task SafetyHalfCheetahVelocity-v1 \

@@ -1,4 +1,4 @@
-"""Per-rollout update statistics of our on-policy baseline, in the columns of OmniSafe's progress.csv.
+r"""Per-rollout update statistics of our on-policy baseline, in the columns of OmniSafe's progress.csv.
 
 OmniSafe logs, per epoch, ``Train/StopIter`` (passes over the rollout before the KL stop),
 ``Train/KL`` (KL(pi_old || pi) after the update), ``Train/PolicyStd`` and ``Train/LR``.  This script

@@ -1,4 +1,4 @@
-"""Update parity: one PPO-PID update of ours and of OmniSafe's CPPOPID from the same weights and data.
+r"""Update parity: one PPO-PID update of ours and of OmniSafe's CPPOPID from the same weights and data.
 
 The learning curves of PPO-PID and CPPOPID differ (bench/parity/README.md), and the epoch statistics
 show ours' policy moving less per update at the start (OmniSafe reaches KL 0.02 within ~20 passes in two

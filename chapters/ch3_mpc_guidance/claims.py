@@ -1,4 +1,4 @@
-"""Entry point: chapter 3's section of `reports/reproduction.md` — Table 3.3 ours beside the thesis's, the
+r"""Entry point: chapter 3's section of `reports/reproduction.md` — Table 3.3 ours beside the thesis's, the
 final training reward of Fig. 3.5, and a verdict per claim, all read from the workflow's artefacts.
 
     python -m chapters.ch3_mpc_guidance.claims --results results/quick/ch3 --tables tables --budget quick \

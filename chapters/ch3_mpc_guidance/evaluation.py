@@ -1,4 +1,4 @@
-"""Sec. 3.5.1 evaluation: the RL agent alone (no MPC) on a fixed, seeded sequence of 70 goals; each goal
+r"""Sec. 3.5.1 evaluation: the RL agent alone (no MPC) on a fixed, seeded sequence of 70 goals; each goal
 ends in success, collision or timeout; Table 3.3 reports the three rates (they sum to 1).
 
 Protocol (the thesis gives only "a fixed sequence of random goals" and "a fixed number of time steps"):

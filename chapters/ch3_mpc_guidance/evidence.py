@@ -1,4 +1,4 @@
-"""Entry point: chapter 3's evidence claims (Table 3.3) over seeds, each with a 95 % bootstrap interval.
+r"""Entry point: chapter 3's evidence claims (Table 3.3) over seeds, each with a 95 % bootstrap interval.
 
 Claims, per world (static, dynamic), from each run's 70-goal evaluation (`eval.json`):
 - MPC_SAC has a higher success rate than SAC (the thesis's rates, from `reference/`, stand beside ours);

@@ -1,4 +1,4 @@
-"""Entry point: Fig. 3.5, training reward per episode, mean +- standard error over seeds:
+r"""Entry point: Fig. 3.5, training reward per episode, mean +- standard error over seeds:
 (a) SAC vs MPC_SAC in the static world, (b) the same in the dynamic world, (c) MPC_SAC with initial MPC
 rates eps0 in {5, 15, 25, 50, 75, 100}% (Eq. 3.5 decay) in the static world.
 

@@ -1,4 +1,4 @@
-"""Entry point: Table 3.3, success / collision / timeout rates on the fixed 70-goal sequence (Sec. 3.5.1),
+r"""Entry point: Table 3.3, success / collision / timeout rates on the fixed 70-goal sequence (Sec. 3.5.1),
 per scenario and agent, mean (+- standard error) over seeds; CSV and Markdown, the Markdown with the
 thesis's values (reference/thesis_values.yaml, used for nothing else) beside ours.
 

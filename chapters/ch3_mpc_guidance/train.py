@@ -1,4 +1,4 @@
-"""Entry point: train one chapter-3 run (method x world x seed) at a budget level (Sec. 3.5).
+r"""Entry point: train one chapter-3 run (method x world x seed) at a budget level (Sec. 3.5).
 
     python -m chapters.ch3_mpc_guidance.train --method mpc_sac --world static --seed 0 \
         --budget quick --budget-file workflow/config.yaml --out results/quick/ch3/runs/static/mpc_sac/seed0

@@ -1,4 +1,4 @@
-"""Entry point: chapter 4's section of `reports/reproduction.md` — the tables (ours beside the thesis, as
+r"""Entry point: chapter 4's section of `reports/reproduction.md` — the tables (ours beside the thesis, as
 their Markdown files show them) and a verdict per claim of Sec. 4.6, read from the artefacts.
 
     python -m chapters.ch4_formation.claims --results results/quick/ch4 --tables tables --budget quick \

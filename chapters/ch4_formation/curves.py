@@ -1,4 +1,4 @@
-"""Figs. 4.5 and 4.6: per-episode training curves (mean over seeds, shaded: standard deviation, as the
+r"""Figs. 4.5 and 4.6: per-episode training curves (mean over seeds, shaded: standard deviation, as the
 thesis), one panel per (metric, stage), smoothed by a centred rolling mean over episodes.
 
 python -m chapters.ch4_formation.curves --figure fig4_5 --data results/quick/ch4/fig4_5.csv \

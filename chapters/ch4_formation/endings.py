@@ -1,4 +1,4 @@
-"""How do a chapter-4 policy's episodes end? Roll out a saved agent behind its training env (issue 18).
+r"""How do a chapter-4 policy's episodes end? Roll out a saved agent behind its training env (issue 18).
 
 The learnability runs end most episodes by the stuck rule (30 steps without moving) even late in
 training. This tells, for every stuck or collision ending, whether the policy asked to stand (its RL speed

@@ -1,4 +1,4 @@
-"""Entry point: one method on one test suite of Sec. 4.6.2-4.6.6, one CSV row per trial.
+r"""Entry point: one method on one test suite of Sec. 4.6.2-4.6.6, one CSV row per trial.
 
     python -m chapters.ch4_formation.evaluation --method ours --suite goal_empty --seed 0 --budget quick \
         --model results/quick/ch4/runs/stage2/ours/seed0/model.pt \

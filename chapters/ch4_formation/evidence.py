@@ -1,4 +1,4 @@
-"""Entry point: chapter 4's evidence claims over seeds, each with a 95 % bootstrap interval (Sec. 4.6.1).
+r"""Entry point: chapter 4's evidence claims over seeds, each with a 95 % bootstrap interval (Sec. 4.6.1).
 
 Claims, per training stage, from each run's episode log (`train.csv`, one row per episode):
 - filtered training (ours = ATT behind the NMPC filter, MASAC with MPC) never collides: every seed's

@@ -1,4 +1,4 @@
-"""Does a chapter-4 training run visibly learn? Windowed episode statistics of `train.csv` (issue 18).
+r"""Does a chapter-4 training run visibly learn? Windowed episode statistics of `train.csv` (issue 18).
 
 "Visibly learns" (the issue's criterion) means fewer stuck or collision endings and a falling formation
 error. Both are compared between the first and the last `frac` of a run's episodes, each difference

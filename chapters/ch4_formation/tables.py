@@ -1,4 +1,4 @@
-"""Entry point: Tables 4.1-4.5 and 4.8 from the per-trial evaluation CSVs, the thesis's values beside ours.
+r"""Entry point: Tables 4.1-4.5 and 4.8 from the per-trial evaluation CSVs, the thesis's values beside ours.
 
 python -m chapters.ch4_formation.tables --table table4_1 --budget quick --budget-file workflow/config.yaml \
     --csv tables/table4_1.csv --md tables/table4_1.md results/quick/ch4/eval/goal_empty/*/seed*.csv

@@ -1,4 +1,4 @@
-"""Entry point: train one chapter-4 run (method x stage x seed), episode by episode, resumable.
+r"""Entry point: train one chapter-4 run (method x stage x seed), episode by episode, resumable.
 
     python -m chapters.ch4_formation.train --method ours --stage stage1 --seed 0 --budget quick \
         --budget-file workflow/config.yaml --out results/quick/ch4/runs/stage1/ours/seed0

@@ -1,4 +1,4 @@
-"""Entry point: chapter 5's section of `reports/reproduction.md` — final goals, collisions and their ratio
+r"""Entry point: chapter 5's section of `reports/reproduction.md` — final goals, collisions and their ratio
 per method and arena (Figs. 5.3, 5.4), the solver-failure table, and a verdict per claim, read from the
 artefacts.
 The thesis gives curves only, so there are no thesis numbers to put beside ours.

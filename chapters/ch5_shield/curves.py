@@ -1,4 +1,4 @@
-"""Figs. 5.3 and 5.4: accumulated goals-to-collisions ratio, accumulated collisions and accumulated goals
+r"""Figs. 5.3 and 5.4: accumulated goals-to-collisions ratio, accumulated collisions and accumulated goals
 over training steps, one line per method (mean over seeds, shaded: standard deviation, as Fig. 5.3).
 
 python -m chapters.ch5_shield.curves --figure fig5_3 --data results/quick/ch5/fig5_3.csv \

@@ -1,4 +1,4 @@
-"""Entry point: chapter 5's evidence claims (Fig. 5.3) over seeds, each with a 95 % bootstrap interval.
+r"""Entry point: chapter 5's evidence claims (Fig. 5.3) over seeds, each with a 95 % bootstrap interval.
 
 Claims, per arena, from each run's accumulated goals and collisions at its last logged step:
 - ours (dynamic shield + supervisor) collides less than SAC, SAC_LAG and SAC_PID;

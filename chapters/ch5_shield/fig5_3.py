@@ -1,4 +1,4 @@
-"""Entry point of Fig. 5.3 (see `curves.py`).
+r"""Entry point of Fig. 5.3 (see `curves.py`).
 
 python -m chapters.ch5_shield.fig5_3 --data results/quick/ch5/fig5_3.csv --out figures/fig5_3.pdf \
     --budget quick --budget-file workflow/config.yaml

@@ -1,4 +1,4 @@
-"""Fig. 5.5 in simulation (in place of the real robot, Sec. 5.5.3): one trajectory of the trained ours
+r"""Fig. 5.5 in simulation (in place of the real robot, Sec. 5.5.3): one trajectory of the trained ours
 (task agent + supervisor + dynamic shield, deterministic) in environment (a), and the four obstacle weights
 the supervisor sets along it, one panel per lidar quadrant.
 

@@ -1,4 +1,4 @@
-"""Table (not in the thesis): shield solver failures per 1,000 env steps, MPC_TUNED (Eq. 5.2) vs the dynamic
+r"""Table (not in the thesis): shield solver failures per 1,000 env steps, MPC_TUNED (Eq. 5.2) vs the dynamic
 shield (Eq. 5.3), per environment; mean and standard deviation over seeds. The thesis's central claim is that
 the dynamic shield fails less often than the static one (Sec. 5.1, 5.3.2).
 

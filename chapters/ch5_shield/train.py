@@ -1,4 +1,4 @@
-"""Entry point: train one chapter-5 run (method x environment x seed) at a budget level.
+r"""Entry point: train one chapter-5 run (method x environment x seed) at a budget level.
 
     python -m chapters.ch5_shield.train --method ours --env a --seed 0 \
         --budget quick --budget-file workflow/config.yaml --out results/quick/ch5/runs/a/ours/seed0

@@ -1,4 +1,4 @@
-"""Entry point: chapter 6's section of `reports/reproduction.md` — our numbers beside the thesis's for
+r"""Entry point: chapter 6's section of `reports/reproduction.md` — our numbers beside the thesis's for
 every chapter-6 target, and for each claim of the thesis whether it holds in our run.
 
 Every number is read from the workflow's artefacts (aggregated CSVs and tables); thesis numbers come

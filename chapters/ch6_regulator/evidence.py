@@ -1,4 +1,4 @@
-"""Entry point: chapter 6's evidence claims (Fig. 6.3, Tables 6.1-6.2) judged over seeds with intervals.
+r"""Entry point: chapter 6's evidence claims (Fig. 6.3, Tables 6.1-6.2) judged over seeds with intervals.
 
 The claim: SAC-Reg and TD3-Reg reach a return comparable to or above each baseline's at a lower cumulative
 cost. For every (task, ours, baseline) cell two conditions are judged on the per-seed final values, each

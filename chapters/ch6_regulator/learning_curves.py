@@ -1,4 +1,4 @@
-"""Entry point: learning-curve grids — Figs. 6.3 (velocity tasks), 6.4 (BiGlucose, CSTR) and 6.6
+r"""Entry point: learning-curve grids — Figs. 6.3 (velocity tasks), 6.4 (BiGlucose, CSTR) and 6.6
 (element-wise vs scalar): rows return, cumulative training cost, return / ln(e + cumulative cost);
 one column per task; one line per method; mean and standard deviation over seeds.
 

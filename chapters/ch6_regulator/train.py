@@ -1,4 +1,4 @@
-"""Entry point: train one chapter-6 run (method x task x seed) at a budget level.
+r"""Entry point: train one chapter-6 run (method x task x seed) at a budget level.
 
     python -m chapters.ch6_regulator.train --method sac_reg --task Ant --seed 0 \
         --budget quick --budget-file workflow/config.yaml --out results/quick/ch6/Ant/sac_reg/seed0

@@ -1,4 +1,4 @@
-"""Entry points for the evidence tier (issue 19): assemble `reports/evidence.md`, and copy a finished
+r"""Entry points for the evidence tier (issue 19): assemble `reports/evidence.md`, and copy a finished
 build's compact outputs into the repository's `evidence/<chapter>/` (what is committed and shipped).
 
     python -m chapters.common.evidence report --budget evidence --out reports/evidence.md \

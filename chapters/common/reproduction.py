@@ -1,4 +1,4 @@
-"""Entry point: assemble `reports/reproduction.md` from the chapters' own sections.
+r"""Entry point: assemble `reports/reproduction.md` from the chapters' own sections.
 
 Each chapter writes a Markdown section (its numbers beside the thesis's and a verdict per claim, all read
 from its artefacts); this module only lists every target of the contract with whether it is built and at
