@@ -109,7 +109,7 @@ class Ch4Config(StrictModel):
         return self.methods[check_choice(name, self.methods, "method")]
 
     def trained_method(self, name: str) -> MethodConfig:
-        """A method that trains an agent (has an `algo` other than DMPC); the error lists the valid ones."""
+        """A method that trains an agent (MASAC or MADDPG, not DMPC or a re-evaluation); errors list them."""
         m = self.method(name)
         if not m.trained:
             valid = [k for k, v in self.methods.items() if v.trained]
