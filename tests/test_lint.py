@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import subprocess
 import sys
@@ -23,17 +24,16 @@ def test_ruff_check_passes() -> None:
 def test_usage_lines_in_module_docstrings_keep_their_shell_continuations() -> None:
     """A module docstring is its CLI's --help text: a usage line ending in a backslash must stay one
     (a non-raw docstring swallows the backslash and the newline, and the command printed no longer pastes)."""
-    import ast
-
     offenders = []
     for path in sorted(REPO.glob("[!.]*/**/*.py")):
-        tree = ast.parse(path.read_text())
+        text = path.read_text()
+        tree = ast.parse(text)
         first = tree.body[0] if tree.body else None
         if not (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)):
             continue
         if not isinstance(first.value.value, str):
             continue
-        lines = path.read_text().splitlines()[first.lineno - 1 : first.end_lineno]
+        lines = text.splitlines()[first.lineno - 1 : first.end_lineno]
         raw = lines[0].lstrip().lower().startswith(("r'", 'r"'))
         if not raw and any(line.rstrip().endswith("\\") for line in lines):
             offenders.append(str(path.relative_to(REPO)))

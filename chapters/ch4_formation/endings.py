@@ -3,7 +3,7 @@ r"""How do a chapter-4 policy's episodes end? Roll out a saved agent behind its 
 The learnability runs end most episodes by the stuck rule (30 steps without moving) even late in
 training. This tells, for every stuck or collision ending, whether the policy asked to stand (its RL speed
 command near 0) or the filter stopped it (RL speed > 0, executed speed near 0), from the robot whose rule
-fired, over the `window` steps before the ending:
+fired, over the `window` steps before the ending (default: the env's own stuck rule, `stuck_steps`):
 
     python -m chapters.ch4_formation.endings RUN/model.pt --method maddpg_mpc [--stage stage1] \
         [--episodes 20] [--max-steps 500] [--stochastic] [--out endings.csv]
@@ -26,8 +26,6 @@ import pandas as pd
 from chapters.ch4_formation.config import DEFAULT_CONFIG, Ch4Config, load_config
 from chapters.ch4_formation.methods import load_agent, make_env
 
-STUCK_WINDOW = 30  # the env's stuck rule: 30 steps at the same position
-
 
 def _ending(info: dict[str, Any], terminated: bool) -> str:
     if info.get("collision"):
@@ -46,14 +44,16 @@ def rollout_endings(
     max_steps: int,
     deterministic: bool = True,
     seed: int = 0,
-    window: int = STUCK_WINDOW,
+    window: int | None = None,
 ) -> pd.DataFrame:
-    """Roll out `agent` for `episodes` episodes and describe how each ended (one row per episode)."""
+    """Roll out `agent` for `episodes` episodes and describe how each ended (one row per episode); the
+    speeds are averaged over the last `window` steps (None: the env's stuck rule, `stuck_steps`)."""
+    env = make_env(cfg, scenario, use_filter, max_steps=max_steps)
+    window = env.unwrapped.config.stuck_steps if window is None else window
     if episodes < 1 or max_steps < 1 or window < 1:
         raise ValueError(
             f"episodes, max_steps and window must be >= 1, got {episodes}, {max_steps}, {window}"
         )
-    env = make_env(cfg, scenario, use_filter, max_steps=max_steps)
     rows = []
     for ep in range(episodes):
         obs, _ = env.reset(seed=seed + ep)
