@@ -31,6 +31,10 @@ def test_an_improving_run_learns_and_a_flat_one_does_not(tmp_path, capsys) -> No
     res = verdict(load_episodes(good))
     assert res["verdict"] == "learns" and res["bad_ending"]["ci95"][1] < 0
     assert res["formation_error"]["last"] < res["formation_error"]["first"]
+    assert res["runs_learning"] == "3 of 3" and [r["run"] for r in res["per_run"]] == [0, 1, 2]
+    mixed = verdict(load_episodes([good[0], flat[1]]))
+    assert [r["verdict"] for r in mixed["per_run"]] == ["learns", "not visible"]
+    assert mixed["runs_learning"] == "1 of 2"
     assert verdict(load_episodes(flat))["verdict"] == "not visible"
     table = windows(load_episodes(good), 5000)
     assert table["episodes"].sum() == 360 and (table["window_end"] % 5000 == 0).all()

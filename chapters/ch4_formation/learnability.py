@@ -9,7 +9,8 @@ with a 95 % bootstrap interval over episodes (pooled over the runs given, e.g. t
 
 It prints one row per `window` env steps (episodes ending in it: rate of stuck and collision endings,
 goals per episode, mean formation error, mean return) and the verdict: `learns` when both the bad-ending
-rate and the formation error fall with intervals excluding 0, `not visible` otherwise.
+rate and the formation error fall with intervals excluding 0, `not visible` otherwise; pooled over the
+runs and per run (`runs_learning`: on how many of them the rule holds alone).
 """
 
 from __future__ import annotations
@@ -58,21 +59,9 @@ def windows(episodes: pd.DataFrame, window: int) -> pd.DataFrame:
     )
 
 
-def verdict(episodes: pd.DataFrame, frac: float = 0.25, n_boot: int = 2000, seed: int = 0) -> dict:
-    """First vs last `frac` of each run's episodes (pooled over runs): differences with intervals."""
-    if not 0 < frac <= 0.5:
-        raise ValueError(f"frac must lie in (0, 0.5], got {frac}")
-    parts: dict[str, list[pd.DataFrame]] = {"first": [], "last": []}
-    for _, run in episodes.sort_values("step").groupby("run"):
-        k = max(1, round(frac * len(run)))
-        if len(run) < 2 * k:
-            continue
-        parts["first"].append(run.iloc[:k])
-        parts["last"].append(run.iloc[-k:])
-    if not parts["first"]:
-        return {"verdict": "undetermined", "reason": "fewer than 2 episodes per run"}
-    first, last = pd.concat(parts["first"]), pd.concat(parts["last"])
-    out: dict = {"episodes_first": len(first), "episodes_last": len(last), "frac": frac}
+def _compare(first: pd.DataFrame, last: pd.DataFrame, n_boot: int, seed: int) -> dict:
+    """Last minus first window per metric with its 95 % interval, and whether all of them fall."""
+    out: dict = {"episodes_first": len(first), "episodes_last": len(last)}
     falls = []
     for m in METRICS:
         # last - first, from the interval of first - last (so the first window is resampled first)
@@ -85,6 +74,29 @@ def verdict(episodes: pd.DataFrame, frac: float = 0.25, n_boot: int = 2000, seed
         }
         falls.append(-rise.lo < 0)
     out["verdict"] = "learns" if all(falls) else "not visible"
+    return out
+
+
+def verdict(episodes: pd.DataFrame, frac: float = 0.25, n_boot: int = 2000, seed: int = 0) -> dict:
+    """First vs last `frac` of each run's episodes, pooled over runs and per run (`per_run`, so a
+    pooled "learns" carried by one seed shows): differences with 95 % intervals over episodes."""
+    if not 0 < frac <= 0.5:
+        raise ValueError(f"frac must lie in (0, 0.5], got {frac}")
+    parts: dict[str, list[pd.DataFrame]] = {"first": [], "last": []}
+    per_run = []
+    for run_id, run in episodes.sort_values("step").groupby("run"):
+        k = max(1, round(frac * len(run)))
+        if len(run) < 2 * k:
+            continue
+        parts["first"].append(run.iloc[:k])
+        parts["last"].append(run.iloc[-k:])
+        per_run.append({"run": int(run_id), "last_step": int(run["step"].max())}
+                       | _compare(run.iloc[:k], run.iloc[-k:], n_boot, seed))  # fmt: skip
+    if not parts["first"]:
+        return {"verdict": "undetermined", "reason": "fewer than 2 episodes per run"}
+    out = {"frac": frac} | _compare(pd.concat(parts["first"]), pd.concat(parts["last"]), n_boot, seed)
+    out["runs_learning"] = f"{sum(r['verdict'] == 'learns' for r in per_run)} of {len(per_run)}"
+    out["per_run"] = per_run
     return out
 
 
