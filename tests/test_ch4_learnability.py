@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from chapters.ch4_formation.learnability import load_episodes, main, verdict, windows
+from chapters.ch4_formation.learnability import by_budget, load_episodes, main, verdict, windows
 
 
 def _run(path, improving: bool, seed: int, n: int = 120):
@@ -51,3 +51,21 @@ def test_bad_inputs_name_the_problem(tmp_path) -> None:
         verdict(eps, frac=0.8)
     with pytest.raises(ValueError, match="window"):
         windows(eps, 0)
+
+
+def test_the_rule_per_budget_uses_only_runs_that_long(tmp_path) -> None:
+    runs = [_run(tmp_path / f"g{s}.csv", True, s) for s in range(2)]
+    eps = load_episodes(runs)
+    shortest = int(eps.groupby("run")["step"].max().min())
+    longest = int(eps["step"].max())
+    table = by_budget(eps, [longest, shortest, 10])
+    assert table["budget"].tolist() == [10, shortest, longest]
+    assert table["runs"].tolist() == [2, 2, 1]
+    full = table.iloc[-1]
+    assert table.iloc[0]["verdict"] == "undetermined"  # no episode ends within 10 steps
+    alone = verdict(eps[eps["run"].eq(eps.loc[eps["step"].idxmax(), "run"])])
+    assert full["verdict"] == alone["verdict"] == "learns"
+    assert full["bad_ending_diff"] == pytest.approx(alone["bad_ending"]["diff"])
+    assert by_budget(eps, [longest + 1]).iloc[0]["verdict"] == "undetermined"
+    with pytest.raises(SystemExit):
+        main([str(runs[0]), "--budgets", "10k"])

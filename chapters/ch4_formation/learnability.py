@@ -5,12 +5,13 @@ error. Both are compared between the first and the last `frac` of a run's episod
 with a 95 % bootstrap interval over episodes (pooled over the runs given, e.g. the seeds):
 
     python -m chapters.ch4_formation.learnability RUN1/train.csv [RUN2/train.csv ...] \
-        [--window 2000] [--frac 0.25] [--out learnability.json]
+        [--window 2000] [--frac 0.25] [--budgets 150000,200000] [--out learnability.json]
 
 It prints one row per `window` env steps (episodes ending in it: rate of stuck and collision endings,
 goals per episode, mean formation error, mean return) and the verdict: `learns` when both the bad-ending
 rate and the formation error fall with intervals excluding 0, `not visible` otherwise; pooled over the
-runs and per run (`runs_learning`: on how many of them the rule holds alone).
+runs and per run (`runs_learning`: on how many of them the rule holds alone). `--budgets` applies the
+rule to each run's first N env steps, i.e. what a run of N steps would have shown.
 """
 
 from __future__ import annotations
@@ -100,17 +101,47 @@ def verdict(episodes: pd.DataFrame, frac: float = 0.25, n_boot: int = 2000, seed
     return out
 
 
+def by_budget(episodes: pd.DataFrame, budgets: list[int], frac: float = 0.25) -> pd.DataFrame:
+    """The rule on each run's first `budget` env steps: what a run of that length would have shown
+    (valid because no ch4 schedule reads `total_timesteps`); runs that end earlier are left out."""
+    rows = []
+    for budget in sorted(budgets):
+        last = episodes.groupby("run")["step"].max()
+        long_enough = last.index[last >= budget]
+        pre = episodes[episodes["run"].isin(long_enough) & (episodes["step"] <= budget)]
+        if pre.empty:
+            rows.append({"budget": budget, "runs": len(long_enough), "verdict": "undetermined"})
+            continue
+        v = verdict(pre, frac)
+        row = {"budget": budget, "runs": len(long_enough), "verdict": v["verdict"]}
+        row["runs_learning"] = v.get("runs_learning")
+        for m in METRICS:
+            if m in v:
+                row |= {f"{m}_diff": v[m]["diff"], f"{m}_lo": v[m]["ci95"][0], f"{m}_hi": v[m]["ci95"][1]}
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("csv", nargs="+", help="chapter-4 train.csv files (one per seed)")
     p.add_argument("--window", type=int, default=2000, help="env steps per table row")
     p.add_argument("--frac", type=float, default=0.25, help="share of each run's episodes compared")
+    p.add_argument("--budgets", default="", help="comma-separated env steps: the rule on each prefix")
     p.add_argument("--out", default=None, help="write the windows and the verdict as JSON")
     args = p.parse_args(argv)
+    try:
+        budgets = [int(b) for b in args.budgets.split(",") if b.strip()]
+    except ValueError:
+        p.error(f"--budgets takes comma-separated integers (env steps), got {args.budgets!r}")
     episodes = load_episodes(args.csv)
     table, result = windows(episodes, args.window), verdict(episodes, args.frac)
     print(table.to_string(index=False, float_format=lambda x: f"{x:.3f}"))
     print(json.dumps(result, indent=1))
+    if budgets:
+        prefixes = by_budget(episodes, budgets, args.frac)
+        print(prefixes.to_string(index=False, float_format=lambda x: f"{x:.3f}"))
+        result["by_budget"] = prefixes.to_dict("records")
     if args.out:
         Path(args.out).write_text(json.dumps({"windows": table.to_dict("records"), **result}, indent=1))
 
