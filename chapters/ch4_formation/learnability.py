@@ -89,10 +89,11 @@ def verdict(episodes: pd.DataFrame, frac: float = 0.25, n_boot: int = 2000, seed
         k = max(1, round(frac * len(run)))
         if len(run) < 2 * k:
             continue
-        parts["first"].append(run.iloc[:k])
-        parts["last"].append(run.iloc[-k:])
-        per_run.append({"run": int(run_id), "last_step": int(run["step"].max())}
-                       | _compare(run.iloc[:k], run.iloc[-k:], n_boot, seed))  # fmt: skip
+        first, last = run.iloc[:k], run.iloc[-k:]
+        parts["first"].append(first)
+        parts["last"].append(last)
+        run_info = {"run": int(run_id), "last_step": int(run["step"].max())}
+        per_run.append(run_info | _compare(first, last, n_boot, seed))
     if not parts["first"]:
         return {"verdict": "undetermined", "reason": "fewer than 2 episodes per run"}
     out = {"frac": frac} | _compare(pd.concat(parts["first"]), pd.concat(parts["last"]), n_boot, seed)
@@ -105,8 +106,8 @@ def by_budget(episodes: pd.DataFrame, budgets: list[int], frac: float = 0.25) ->
     """The rule on each run's first `budget` env steps: what a run of that length would have shown
     (valid because no ch4 schedule reads `total_timesteps`); runs that end earlier are left out."""
     rows = []
+    last = episodes.groupby("run")["step"].max()
     for budget in sorted(budgets):
-        last = episodes.groupby("run")["step"].max()
         long_enough = last.index[last >= budget]
         pre = episodes[episodes["run"].isin(long_enough) & (episodes["step"] <= budget)]
         if pre.empty:
