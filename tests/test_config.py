@@ -99,3 +99,22 @@ def test_every_configured_method_builds_on_a_smoke_budget(tiny_budget) -> None:
             assert model.n_steps <= tiny_budget.total_timesteps
         else:
             assert model.learning_starts == tiny_budget.learning_starts
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "column"),
+    [
+        ("chapters:\n  ch6:\n    budgets: [smoke\n", 4, 1),  # an unclosed flow sequence
+        ("budget: quick\n  seeds: [0]\n", 2, 8),  # a mapping value where none is allowed
+        ("a: 1\n\tb: 2\n", 2, 1),  # a tab
+    ],
+)
+def test_a_yaml_syntax_error_names_file_line_and_column(tmp_path, text, line, column) -> None:
+    """A broken chapter config or --budget-file: a ConfigError `file:line:column`, no PyYAML traceback."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text)
+    with pytest.raises(ConfigError, match=rf"^{bad}:{line}:{column}: YAML syntax error: ") as err:
+        load_budget(bad, "ch6", "smoke")
+    assert "Traceback" not in str(err.value)
+    with pytest.raises(ConfigError, match=rf"^{bad}:{line}:{column}: YAML syntax error"):
+        load_config(bad)

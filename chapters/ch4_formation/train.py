@@ -27,7 +27,7 @@ from chapters.common.budget import Budget
 from chapters.common.cli import budget_from, max_runtime_s, run_entry, train_parser
 from chapters.common.csvlog import CSVLog
 from chapters.common.device import limit_cpu_threads
-from chapters.common.provenance import provenance_record, write_json_atomic
+from chapters.common.provenance import json_writer, provenance_record, write_json_atomic
 from chapters.common.run_session import RunSession, SegmentEnd
 from chapters.common.seeding import set_global_seed
 
@@ -207,9 +207,6 @@ def _train(
     finally:
         bar.close()
 
-    tmp = run.root / "model.tmp.pt"
-    agent.save(tmp)
-    tmp.replace(run.root / MODEL)
     times = np.asarray(env.solve_times_ms, dtype=float)
     filter_stats = {
         "enabled": env.safety_filter is not None,
@@ -218,8 +215,6 @@ def _train(
         "median_ms": float(np.median(times)) if times.size else None,
         "p95_ms": float(np.percentile(times, 95)) if times.size else None,
     }
-    write_json_atomic(run.root / "filter.json", filter_stats)
-    run.partial_log.replace(run.log)
     record = provenance_record(
         config,
         seed=seed,
@@ -232,8 +227,7 @@ def _train(
         filter=filter_stats,
         **session.provenance_extra(),
     )
-    write_json_atomic(run.provenance, record)
-    session.finish()
+    session.finalise({MODEL: agent.save, "filter.json": json_writer(filter_stats)}, record)
     return record
 
 

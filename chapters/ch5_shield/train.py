@@ -9,13 +9,14 @@ Besides the common `train.csv`, `model.zip` (the task agent) and `provenance.jso
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from chapters.ch5_shield.config import DEFAULT_CONFIG, load_config
 from chapters.ch5_shield.methods import ALGOS, build_model, make_env, quiet_solver_warnings
 from chapters.ch5_shield.shields import solve_time_stats
 from chapters.common.cli import budget_from, max_runtime_s, run_entry, setup_process, train_parser
-from chapters.common.provenance import write_json_atomic
+from chapters.common.provenance import json_writer
 from chapters.common.training import train_run
 
 
@@ -45,6 +46,24 @@ def main(argv: list[str] | None = None) -> None:
         "budget_settings": budget.model_dump(),
         "seed": args.seed,
     }
+
+    def shield_outputs() -> dict[str, Callable[[Path], None]]:
+        """`shield.json` and the supervisor, published with the task agent by the run's finalisation."""
+        outputs: dict[str, Callable[[Path], None]] = {}
+        if env.shield is not None:
+            outputs["shield.json"] = json_writer(
+                {
+                    "kind": method.shield,
+                    "solves": env.shield.n_solves,
+                    "failures": env.shield.n_failures,
+                    "steps": env.steps,
+                    **solve_time_stats(env.shield.solve_times),
+                }
+            )
+        if env.supervisor is not None:
+            outputs["supervisor.zip"] = env.supervisor.save
+        return outputs
+
     out = Path(args.out)
     train_run(
         out,
@@ -60,20 +79,8 @@ def main(argv: list[str] | None = None) -> None:
         progress=not args.no_progress,
         extras=env,  # the supervisor, the shield's counters and the run totals resume with the task agent
         max_runtime_s=max_runtime_s(args),
+        final_outputs=shield_outputs,
     )
-    if env.shield is not None:
-        write_json_atomic(
-            out / "shield.json",
-            {
-                "kind": method.shield,
-                "solves": env.shield.n_solves,
-                "failures": env.shield.n_failures,
-                "steps": env.steps,
-                **solve_time_stats(env.shield.solve_times),
-            },
-        )
-    if env.supervisor is not None:
-        env.supervisor.save(out / "supervisor.zip")
 
 
 if __name__ == "__main__":

@@ -23,7 +23,8 @@ class CSVLog:
                 self.fields = next(csv.reader(fh), None)
 
     def write(self, row: dict[str, Any]) -> None:
-        if self.fields is None:
+        """Append `row`; a header first whenever the file is new or was removed (a run started afresh)."""
+        if self.fields is None or not self.path.is_file() or self.path.stat().st_size == 0:
             self.fields = list(row)
             self.path.parent.mkdir(parents=True, exist_ok=True)
             with self.path.open("w", newline="") as fh:

@@ -8,6 +8,7 @@ import platform
 import socket
 import subprocess
 import sys
+from collections.abc import Callable
 from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
@@ -109,10 +110,20 @@ def provenance_record(config: dict[str, Any], **extra: Any) -> dict[str, Any]:
     }
 
 
+def write_json(path: str | Path, data: Any) -> None:
+    """Write `data` as sorted, indented JSON (every JSON artefact of the package looks the same)."""
+    Path(path).write_text(json.dumps(data, indent=2, sort_keys=True, default=str))
+
+
+def json_writer(data: Any) -> Callable[[Path], None]:
+    """A `write(path)` for `RunSession.finalise` outputs that writes `data` as JSON."""
+    return lambda path: write_json(path, data)
+
+
 def write_json_atomic(path: str | Path, data: Any) -> None:
     """Write JSON via a temporary file and rename, so a reader never sees half a file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=str))
+    write_json(tmp, data)
     tmp.replace(path)

@@ -7,7 +7,12 @@ A `RunSession` owns what must hold whatever the algorithm:
 * **no orphans**: when the Snakemake process that started the job dies (`REPRO_PARENT_PID`), the trainer
   checkpoints and exits, as on SIGTERM;
 * **atomic checkpoints**: each is written into a fresh directory, then renamed to `ckpt/step_<n>`; the
-  previous one is kept, and a checkpoint that cannot be read is skipped, with a message, for the one before;
+  previous one is kept; a checkpoint that cannot be read is set aside (`ckpt/bad-step_<n>`, named in the
+  message) and the one before is resumed, so good checkpoints are never crowded out by a bad one;
+  half-written folders of dead trainers are removed when a run starts;
+* **a run is complete or visibly not**: `finalise` publishes the outputs, then `provenance.json` (the
+  completion marker), and only then drops the checkpoints and the partial log, so a failure at any point
+  leaves a run that a rerun finishes (resume from the last checkpoint) and never a truncated log;
 * **provenance over the whole run**: every segment (start or resume) appends its git commit, dirty flag,
   versions and host to `segments.jsonl`; resuming on other code is refused unless allowed;
 * **segments that fit a job's time limit**: past `max_runtime_s` the trainer checkpoints and exits with
@@ -17,8 +22,10 @@ A `RunSession` owns what must hold whatever the algorithm:
 from __future__ import annotations
 
 import contextlib
+import csv
 import errno
 import fcntl
+import itertools
 import json
 import os
 import shutil
@@ -26,13 +33,13 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from datetime import UTC, datetime
 from pathlib import Path
 from types import FrameType, TracebackType
 from typing import Any, TypeVar
 
-from chapters.common.provenance import config_hash, git_info, package_versions
+from chapters.common.provenance import config_hash, git_info, json_writer, package_versions
 from chapters.common.run_dir import RunDir
 
 #: Exit status of a trainer that stopped at its time limit after a checkpoint (BSD EX_TEMPFAIL).
@@ -43,12 +50,18 @@ PARENT_PID_ENV = "REPRO_PARENT_PID"
 ALLOW_CODE_CHANGE_ENV = "REPRO_ALLOW_CODE_CHANGE"
 #: Checkpoints kept: the newest and the one before it, the fallback.
 KEEP_CHECKPOINTS = 2
+#: Name prefix of half-written files and folders: `ckpt/.tmp-<pid>`, `<run>/.tmp-<pid>-<name>`.
+TMP_PREFIX = ".tmp-"
 
 T = TypeVar("T")
 
 
 class RunLockedError(RuntimeError):
     """Another trainer holds the run directory."""
+
+
+class DiskFullError(OSError):
+    """The disk filled up while a run wrote a checkpoint or its outputs; the message names the run."""
 
 
 class CodeChangedError(RuntimeError):
@@ -125,6 +138,7 @@ class RunSession:
     def __enter__(self) -> RunSession:
         self.run.root.mkdir(parents=True, exist_ok=True)
         self._acquire_lock()
+        self._remove_stale_temps()
         if threading.current_thread() is threading.main_thread():
             self._old_handlers = {signal.SIGTERM: signal.signal(signal.SIGTERM, _raise_interrupt)}
         if self.watch_pid is not None and self.watch_pid != os.getpid():
@@ -138,6 +152,8 @@ class RunSession:
         for sig, handler in self._old_handlers.items():
             signal.signal(sig, handler)
         if self._lock_fd is not None:
+            with contextlib.suppress(OSError):  # an empty .lock: nobody at work (README: run directory)
+                os.ftruncate(self._lock_fd, 0)
             fcntl.flock(self._lock_fd, fcntl.LOCK_UN)
             os.close(self._lock_fd)
             self._lock_fd = None
@@ -171,6 +187,20 @@ class RunSession:
         os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         self._lock_fd = fd
 
+    def _remove_stale_temps(self) -> None:
+        """Drop half-written checkpoint folders (`ckpt/.tmp-<pid>`) and output files (`.tmp-<pid>-<name>`)
+        of processes that no longer exist, so a killed write cannot keep a full disk full across reruns."""
+        found = [*self.checkpoints_dir.glob(TMP_PREFIX + "*"), *self.run.root.glob(TMP_PREFIX + "*")]
+        for tmp in found:
+            pid = tmp.name.removeprefix(TMP_PREFIX).split("-", 1)[0]
+            if not pid.isdigit() or (int(pid) != os.getpid() and _alive(int(pid), None)):
+                continue
+            if tmp.is_dir():
+                shutil.rmtree(tmp, ignore_errors=True)
+            else:
+                tmp.unlink(missing_ok=True)
+            print(f"{tmp}: left half-written by process {pid}, which is gone: removed", flush=True)
+
     def _start_watchdog(self, pid: int) -> None:
         started = _start_time(pid)
 
@@ -203,49 +233,86 @@ class RunSession:
 
     def save_checkpoint(self, write: Callable[[Path], None], state: dict[str, Any]) -> Path:
         """Write a checkpoint: `write(directory)` saves model, buffer, ...; `state.json` goes in last,
-        the directory is synced and renamed into place, and all but the newest `KEEP_CHECKPOINTS` go."""
+        the directory is synced and renamed into place, and all but the newest `KEEP_CHECKPOINTS` go.
+
+        The state records how many rows the partial log holds, so a resume never continues a log that
+        lost rows (see `resume`). A full disk is a `DiskFullError` naming the run; the half-written
+        folder is removed first."""
         self.checkpoints_dir.mkdir(parents=True, exist_ok=True)
         step = int(state["step"])
-        tmp = self.checkpoints_dir / f".tmp-{os.getpid()}"
+        tmp = self.checkpoints_dir / f"{TMP_PREFIX}{os.getpid()}"
         shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir()
-        write(tmp)
-        full = {**state, "config_hash": self.config_hash, "code": self.code["git"]}
-        (tmp / "state.json").write_text(json.dumps(full, indent=2, sort_keys=True, default=str))
-        for f in tmp.iterdir():
-            _fsync(f)
-        _fsync(tmp)
-        final = self.checkpoints_dir / f"step_{step:012d}"
-        if final.exists():
-            shutil.rmtree(final)
-        tmp.rename(final)
-        _fsync(self.checkpoints_dir)
+        try:
+            tmp.mkdir()
+            write(tmp)
+            full = {
+                **state,
+                "config_hash": self.config_hash,
+                "code": self.code["git"],
+                "log_rows": _csv_rows(self.run.partial_log),
+            }
+            (tmp / "state.json").write_text(json.dumps(full, indent=2, sort_keys=True, default=str))
+            for f in tmp.iterdir():
+                _fsync(f)
+            _fsync(tmp)
+            final = self.checkpoints_dir / f"step_{step:012d}"
+            if final.exists():
+                shutil.rmtree(final)
+            tmp.rename(final)
+            _fsync(self.checkpoints_dir)
+        except OSError as exc:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise self._disk_full(exc, f"writing the checkpoint of step {step:,}") from exc
         for old in self.checkpoints()[KEEP_CHECKPOINTS:]:
             shutil.rmtree(old, ignore_errors=True)
         return final
 
-    def resume(self, load: Callable[[Path, dict[str, Any]], T]) -> tuple[T, dict[str, Any]] | None:
-        """Load the newest readable checkpoint of this config with `load(directory, state)`.
+    def _disk_full(self, exc: OSError, doing: str) -> OSError:
+        """`exc` itself, or for a full disk a `DiskFullError` that names the run and what it was doing."""
+        if exc.errno != errno.ENOSPC:
+            return exc
+        return DiskFullError(
+            errno.ENOSPC,
+            f"{self.run.root}: no space left on the device while {doing}; free space and rerun"
+            " (the run resumes from its last checkpoint)",
+        )
 
-        A checkpoint that fails to load is reported and the previous one is tried. Checkpoints of another
-        config are discarded. Returns None (and clears the run's partial outputs) when none is usable.
+    def set_aside(self, ckpt: Path, why: str) -> Path:
+        """Rename an unusable checkpoint to `bad-<name>` (kept for inspection, never resumed or counted
+        among the kept ones) and say so."""
+        target = ckpt.with_name(f"bad-{ckpt.name}")
+        n = 1
+        while target.exists():
+            target, n = ckpt.with_name(f"bad-{ckpt.name}.{n}"), n + 1
+        ckpt.rename(target)
+        print(f"{ckpt}: {why}; set aside as {target}, trying the previous checkpoint", flush=True)
+        return target
+
+    def resume(self, load: Callable[[Path, dict[str, Any]], T]) -> tuple[T, dict[str, Any]] | None:
+        """Load the newest usable checkpoint of this config with `load(directory, state)`.
+
+        A checkpoint that is unreadable, fails to load, or whose partial log has lost rows (it would be
+        continued with a gap) is set aside and the previous one is tried. Checkpoints of another config
+        are discarded. Returns None (and clears the run's partial outputs) when none is usable.
         """
         for ckpt in self.checkpoints():
             try:
                 state = json.loads((ckpt / "state.json").read_text())
             except (OSError, ValueError) as exc:
-                print(f"{ckpt}: unreadable state ({exc}); trying the previous checkpoint", flush=True)
+                self.set_aside(ckpt, f"unreadable state ({exc})")
                 continue
             if state.get("config_hash") != self.config_hash:
                 print(f"{self.run.root}: checkpoint made under another config: starting afresh", flush=True)
                 break
+            rows, need = _csv_rows(self.run.partial_log), int(state.get("log_rows", 0))
+            if rows < need:
+                self.set_aside(ckpt, f"the partial log holds {rows} of the {need} rows logged before it")
+                continue
             self._check_code(ckpt, state)
             try:
                 return load(ckpt, state), state
             except Exception as exc:  # a truncated zip / pickle / npz: fall back, never crash every rerun
-                print(
-                    f"{ckpt}: cannot be loaded ({type(exc).__name__}: {exc}); trying the previous", flush=True
-                )
+                self.set_aside(ckpt, f"cannot be loaded ({type(exc).__name__}: {exc})")
         self.start_fresh()
         return None
 
@@ -268,8 +335,11 @@ class RunSession:
         print(f"{msg}: resuming on other code ({ALLOW_CODE_CHANGE_ENV}=1)", flush=True)
 
     def start_fresh(self) -> None:
-        """Drop checkpoints, the partial log and the segment record: the run starts from step 0."""
-        shutil.rmtree(self.run.ckpt, ignore_errors=True)
+        """Drop checkpoints, the partial log and the segment record: the run starts from step 0.
+        Checkpoints set aside (`bad-*`) stay for inspection until the run completes."""
+        for old in self.run.ckpt.glob("*") if self.run.ckpt.is_dir() else []:
+            if not old.name.startswith("bad-"):
+                shutil.rmtree(old, ignore_errors=True)
         self.run.partial_log.unlink(missing_ok=True)
         self.segments_file.unlink(missing_ok=True)
 
@@ -318,10 +388,90 @@ class RunSession:
             "any_segment_dirty": any((s.get("git") or {}).get("dirty") for s in segs),
         }
 
-    def finish(self) -> None:
-        """The run is complete: drop its checkpoints and segment record (provenance now holds it)."""
-        shutil.rmtree(self.run.ckpt, ignore_errors=True)
-        self.segments_file.unlink(missing_ok=True)
+    def finalise(self, outputs: Mapping[str, Callable[[Path], None]], provenance: Mapping[str, Any]) -> None:
+        """Complete the run in steps that a rerun can always finish, whichever one fails (issue 32).
+
+        1. `train.csv` (a copy of the partial log, checked to hold each logged step once) and every output
+           (`name -> write(path)`) are written to temporary names in the run directory and synced;
+        2. each is renamed into place; 3. `provenance.json`, the completion marker, is written last the
+        same way; 4. only then are the checkpoints, the segment record and, last, the partial log dropped.
+        Until step 3 the checkpoints and the partial log are untouched, so a rerun resumes from the last
+        checkpoint (at the final step: nothing left to train) and finalises again. A failure in step 4
+        is reported and leaves a complete run (a later rerun resumes the final checkpoint again).
+        """
+        pid, root = os.getpid(), self.run.root
+        files = {
+            self.run.log.name: self._copy_log,
+            **outputs,
+            self.run.provenance.name: json_writer(provenance),
+        }
+        temps = {name: root / f"{TMP_PREFIX}{pid}-{name}" for name in files}
+
+        def write(name: str) -> Callable[[], None]:
+            def step() -> None:
+                files[name](temps[name])
+                _fsync(temps[name])
+
+            return step
+
+        def publish(name: str) -> Callable[[], None]:
+            def step() -> None:
+                os.replace(temps[name], root / name)
+                _fsync(root)
+
+            return step
+
+        marker = self.run.provenance.name
+        steps = [(f"write {n}", write(n)) for n in files if n != marker]
+        steps += [(f"publish {n}", publish(n)) for n in files if n != marker]
+        steps += [(f"write {marker}", write(marker)), (f"publish {marker}", publish(marker))]
+        try:
+            for name, step in steps:
+                self._finalise_step(name, step)
+        except OSError as exc:
+            for tmp in temps.values():
+                tmp.unlink(missing_ok=True)
+            raise self._disk_full(exc, "writing its final outputs") from exc
+        cleanup = [
+            ("drop checkpoints", lambda: shutil.rmtree(self.run.ckpt, ignore_errors=False)),
+            ("drop segments.jsonl", lambda: self.segments_file.unlink(missing_ok=True)),
+            ("drop the partial log", lambda: self.run.partial_log.unlink(missing_ok=True)),
+        ]
+        for name, step in cleanup:
+            try:
+                self._finalise_step(name, step)
+            except FileNotFoundError:
+                pass
+            except Exception as exc:  # the run is complete (provenance.json is written): warn, go on
+                print(f"{root}: complete, but could not {name} ({type(exc).__name__}: {exc})", flush=True)
+
+    def _finalise_step(self, name: str, step: Callable[[], None]) -> None:
+        """Run one step of `finalise` (one place a test injects a failure into each step in turn)."""
+        step()
+
+    def _copy_log(self, path: Path) -> None:
+        """`train.csv`: the partial log copied (not moved: it backs the checkpoints until the end)."""
+        steps = _logged_steps(self.run.partial_log)
+        if any(b <= a for a, b in itertools.pairwise(steps)):
+            raise RuntimeError(f"{self.run.partial_log}: logged steps are not increasing: {steps}")
+        shutil.copyfile(self.run.partial_log, path)
+
+
+def _csv_rows(path: Path) -> int:
+    """Data rows of a CSV log (lines after the header; logged values never hold a newline)."""
+    if not path.is_file():
+        return 0
+    with path.open("rb") as fh:
+        return max(sum(1 for line in fh if line.strip()) - 1, 0)
+
+
+def _logged_steps(path: Path) -> list[int]:
+    """The `step` column of a CSV log (empty if it has none)."""
+    with path.open(newline="") as fh:
+        reader = csv.DictReader(fh)
+        if not reader.fieldnames or "step" not in reader.fieldnames:
+            return []
+        return [int(float(row["step"])) for row in reader]
 
 
 def _fsync(path: Path) -> None:

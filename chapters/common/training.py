@@ -47,6 +47,7 @@ def train_run(
     extras: CheckpointExtras | None = None,
     max_runtime_s: float | None = None,
     prepare_model: Callable[[BaseAlgorithm], dict[str, Any] | None] | None = None,
+    final_outputs: Callable[[], dict[str, Callable[[Path], None]]] | None = None,
 ) -> BaseAlgorithm:
     """Train (or resume) one run and write `train.csv`, `model.zip`, `provenance.json` at the end.
 
@@ -57,11 +58,13 @@ def train_run(
     state outside the model (e.g. chapter 5's supervisor in the env) alongside it. On-policy methods stop
     at exactly `budget.total_timesteps` env steps, like the off-policy ones. `prepare_model` runs on the
     new or resumed model before training (e.g. attaching chapter 6's GPU fast path); what it returns is
-    recorded in the segment's entry of `segments.jsonl` (and so in `provenance.json`).
+    recorded in the segment's entry of `segments.jsonl` (and so in `provenance.json`). `final_outputs`
+    names the run's further outputs (`file name -> write(path)`, e.g. chapter 5's `shield.json`), written
+    with the model and the log by `RunSession.finalise`, so the run completes all at once or visibly not.
     """
     with RunSession(run_root, config, max_runtime_s=max_runtime_s) as session:
         return _train(session, config, budget, budget_name, seed, make_model, algo_class, env, eval_env,
-                      device, progress, extras, prepare_model)  # fmt: skip
+                      device, progress, extras, prepare_model, final_outputs)  # fmt: skip
 
 
 def _train(
@@ -78,6 +81,7 @@ def _train(
     progress: bool,
     extras: CheckpointExtras | None,
     prepare_model: Callable[[BaseAlgorithm], dict[str, Any] | None] | None = None,
+    final_outputs: Callable[[], dict[str, Callable[[Path], None]]] | None = None,
 ) -> BaseAlgorithm:
     run = session.run.make()
     chash = session.config_hash
@@ -133,12 +137,11 @@ def _train(
         logger.save_checkpoint()
         raise
 
-    tmp_model = run.root / "model.tmp.zip"
-    model.save(tmp_model)
-    tmp_model.replace(run.model)
-    run.partial_log.replace(run.log)
-    write_json_atomic(
-        run.provenance,
+    outputs: dict[str, Callable[[Path], None]] = {run.model.name: model.save}
+    if final_outputs is not None:
+        outputs.update(final_outputs())
+    session.finalise(
+        outputs,
         provenance_record(
             config,
             seed=seed,
@@ -152,5 +155,4 @@ def _train(
             **session.provenance_extra(),
         ),
     )
-    session.finish()
     return model
