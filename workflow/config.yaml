@@ -4,6 +4,8 @@
 budget: quick
 # On a cluster whose partition caps a job's time, set max_job_minutes (e.g. 1440): runs longer than that
 # train in segments, each checkpointing segment_margin_minutes before its limit; the next job resumes.
+# The SLURM profile sets 1440 (workflow/profiles/slurm/max_job_minutes.yaml); `--config max_job_minutes=...`
+# changes it, `max_job_minutes=null` drops it. Without the profile: no cap unless given.
 max_job_minutes: null
 segment_margin_minutes: 10
 # Training runs per GPU (chapters with train_gpus > 0): each GPU training job takes one `gpu_slots`, so a local
@@ -235,6 +237,8 @@ chapters:
     env_version: v0                      # the Formation*-v0 scenarios (envs_src/formation)
     train_gpus: 0                        # small networks and a CPU-bound MPC filter: a GPU brings little here
     train_steps_per_s: {default: 5}      # ATT ~6 env steps/s after the warm-up (README runtimes)
+    # measured episode: 340 steps (evidence/ch4/learnability/long, 500 cap); 680 counts truncated ones at 1,500
+    train_episode_steps: 680             # paper runs end by episodes: runtime from episodes x this, not the 6M cap
     budgets:                             # per training stage (Sec. 4.6.2: two stages); one CSV row per episode
       smoke:                             # CI: every method x stage x suite end to end in a few minutes
         total_timesteps: 300

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from chapters.common.config import ConfigError, StrictModel, check_choice, load_yaml, parse
 from chapters.common.provenance import config_hash
@@ -101,11 +101,25 @@ class ChapterWorkflow(StrictModel):
         description="slowest measured env steps/s of a training run, per method ('default': the rest);"
         " sizes the cluster runtime request",
     )
+    train_episode_steps: float | None = Field(
+        default=None,
+        gt=0,
+        description="measured mean env steps of one training episode: sizes the cluster runtime request of"
+        " a budget bounded by `total_episodes` (None: its `total_timesteps` cap)",
+    )
 
     def steps_per_s(self, method: str) -> float:
         """The method's measured training rate (the chapter's `default` where none is listed)."""
         rates = self.train_steps_per_s
         return rates.get(method, rates.get("default", 15.0))
+
+    def expected_steps(self, budget: Budget) -> int:
+        """Env steps one run of `budget` is expected to take, for its runtime request: its step cap, or
+        (episode-bounded, with a measured episode length) its episodes x that length, within the cap."""
+        if budget.total_episodes is None or self.train_episode_steps is None:
+            return budget.total_timesteps
+        length = min(self.train_episode_steps, budget.max_episode_steps or math.inf)
+        return min(budget.total_timesteps, math.ceil(budget.total_episodes * length))
 
     def spec(self, name: str) -> FigureSpec:
         """A figure's spec, or the evidence runs' (`name == 'evidence'`); a `ConfigError` lists the valid."""
@@ -151,6 +165,12 @@ class WorkflowConfig(StrictModel):
         " takes one `gpu_slots` (local: --resources gpu_slots=<GPUs x runs_per_gpu>); above 1, SLURM"
         " jobs request a GPU shard (--gres=shard:1) instead of a whole GPU",
     )
+
+    @field_validator("max_job_minutes", mode="before")
+    @classmethod
+    def _null_is_no_cap(cls, value: Any) -> Any:
+        """`--config max_job_minutes=null` (or none) reaches us as a string: no cap, e.g. over a profile's."""
+        return None if isinstance(value, str) and value.strip().lower() in ("null", "none", "") else value
 
     @model_validator(mode="after")
     def _margin_fits(self) -> WorkflowConfig:
@@ -210,7 +230,9 @@ def write_resolved_config(cfg: WorkflowConfig, chapter: str, directory: str | Pa
     """
     if chapter not in cfg.chapters:
         raise ConfigError(f"no chapter '{chapter}' (valid: {', '.join(cfg.chapters)})")
-    block = cfg.chapters[chapter].model_dump(mode="json")
+    # train_episode_steps only sizes the SLURM request (jobs never read it): left out, the files keep the
+    # names (hashes) they had before the field existed, and the jobs' command lines stay as they were
+    block = cfg.chapters[chapter].model_dump(mode="json", exclude={"train_episode_steps"})
     block["budgets"] = {cfg.budget: block["budgets"][cfg.budget]}
     data = {"budget": cfg.budget, "chapters": {chapter: block}}
     path = Path(directory) / f"{chapter}-{config_hash(data)}.yaml"

@@ -38,14 +38,15 @@ def budget_of(name):
     return chapter(name).budgets[BUDGET]
 
 
-def train_runtime_min(budget, steps_per_s):
-    """Minutes one training run takes: its steps at the slowest measured rate, x2 margin, at least 10."""
-    return max(10, math.ceil(2 * budget.total_timesteps / steps_per_s / 60))
+def train_runtime_min(chapter_wf, budget, method):
+    """Minutes one training run takes: its expected steps (episode-bounded budgets: episodes x the measured
+    episode length, `train_episode_steps`) at the method's slowest measured rate, x2 margin, at least 10."""
+    return max(10, math.ceil(2 * chapter_wf.expected_steps(budget) / chapter_wf.steps_per_s(method) / 60))
 
 
 def train_job_runtime(chapter_wf, budget, method):
     """A training job's SLURM runtime: the run's estimate, capped at `max_job_minutes` (segments)."""
-    return WF.job_minutes(train_runtime_min(budget, chapter_wf.steps_per_s(method)))
+    return WF.job_minutes(train_runtime_min(chapter_wf, budget, method))
 
 
 def segment_arg():
@@ -56,7 +57,7 @@ def segment_arg():
 
 def train_retries(chapter_wf, budgets, methods):
     """Retries of a chapter's training rule: each retry resumes the next segment (0 without segments)."""
-    worst = max(train_runtime_min(b, chapter_wf.steps_per_s(m)) for b in budgets for m in methods)
+    worst = max(train_runtime_min(chapter_wf, b, m) for b in budgets for m in methods)
     return WF.segments_needed(worst) - 1
 
 

@@ -17,11 +17,19 @@
 # cluster whose MinJobAge is at least 2 minutes (the SLURM default is 5); the plugin itself falls back to
 # sacct where MinJobAge is shorter. On a cluster with accounting, `--slurm-status-command sacct` on the
 # command line overrides this.
+#
+# Job time limit: the `configfile:` entry adds max_job_minutes.yaml (max_job_minutes: 1440) to the workflow
+# config, so every training job asks for at most a day and longer runs train in resumable segments. A
+# `config:` entry would not do: snakemake replaces a profile's `config:` list wholesale with the command
+# line's `--config`, so `--config budget=paper` would silently drop the cap. Config files merge instead:
+# workflow/config.yaml, then this file, then `--config` on top (`--config max_job_minutes=2880` changes the
+# cap, `max_job_minutes=null` drops it); only a `--configfile` of your own replaces this file.
 __use_yte__: true
 __definitions__:
   - import os
 executor: slurm
 slurm-status-command: squeue
+configfile: max_job_minutes.yaml  # read from this folder: max_job_minutes 1440 (see above)
 jobs: 100                     # jobs queued or running at once
 latency-wait: 60              # seconds to wait for outputs on a shared file system to appear
 retries: 1                    # one resubmission; a training run resumes from its checkpoint
