@@ -2,12 +2,14 @@
 
 <run>/config.json        resolved config (written at start)
 <run>/train.partial.csv  the log while training runs
-<run>/.lock              held by the one trainer working here (flock)
+<run>/.lock              held by the one trainer working here (flock; its pid, emptied at the end)
 <run>/segments.jsonl     code and host of every start / resume (while the run is incomplete)
 <run>/ckpt/step_<n>/     the last two checkpoints: model, replay buffer, state.json (see run_session)
+<run>/ckpt/bad-step_<n>/ a checkpoint set aside as unusable (kept until the run completes)
 <run>/train.csv          final training log      } written only when the run completes,
 <run>/model.zip          final model             } so an interrupted run never leaves
-<run>/provenance.json    budget, seed, git, ...  } outputs that look finished
+<run>/provenance.json    budget, seed, git, ...  } outputs that look finished; provenance.json
+                                                   is written last: the run's completion marker
 """
 
 from __future__ import annotations
