@@ -8,7 +8,7 @@ import pytest
 import torch as th
 from torch import nn
 
-from chapters.ch6_regulator import Regulator, SACReg, TD3Reg, regulator_loss
+from chapters.ch6_regulator import Regulator, SACReg, TD3Reg, regulator_loss, updates
 
 ALGOS = [SACReg, TD3Reg]
 
@@ -80,15 +80,18 @@ def test_critic_and_actor_updates_leave_the_regulator_unchanged(cls, toy_env) ->
     reg, actor = _params(model.policy.regulator), _params(model.actor)
     critic, cost = _params(model.critic), _params(model.policy.cost_critic)
     next_scaled = batch.actions  # any regulated next action will do for the update mechanics
+    opt, out = model._minimiser(), {}
     if cls is SACReg:
         a_pi, logp = model.actor.action_log_prob(batch.observations)
         coef = th.tensor(0.1)
-        model._update_reward_critic(batch, next_scaled, th.zeros_like(logp).reshape(-1, 1), coef)
-        model._update_actor(batch.observations, a_pi, logp.reshape(-1, 1), coef)
+        next_logp = th.zeros_like(logp).reshape(-1, 1)
+        updates.sac_reward_critic_update(model, batch, next_scaled, next_logp, coef, opt, out)
+        updates.sac_actor_update(model, batch.observations, a_pi, logp.reshape(-1, 1), coef, opt, out)
     else:
-        model._update_reward_critic(batch, next_scaled)
-        model._update_actor(batch.observations)
-    model._update_cost_critic(batch, next_scaled)
+        updates.td3_reward_critic_update(model, batch, next_scaled, opt, out)
+        updates.td3_actor_update(model, batch.observations, opt, out)
+    updates.cost_critic_update(model, batch, next_scaled, opt, out)
+    assert set(out) == {"critic_loss", "actor_loss", "cost_critic_loss"}
     assert _same(reg, _params(model.policy.regulator)), "rho must be detached from critic and actor updates"
     assert not _same(actor, _params(model.actor))
     assert not _same(critic, _params(model.critic))
@@ -100,7 +103,7 @@ def test_regulator_update_changes_only_the_regulator(cls, toy_env) -> None:
     model = _filled(cls, toy_env)
     batch = model.replay_buffer.sample(64)
     before = {n: _params(getattr(model.policy, n)) for n in ("actor", "critic", "cost_critic", "regulator")}
-    model._update_regulator(batch.observations, batch.actions)
+    updates.regulator_update(model, batch.observations, batch.actions, model._minimiser(), {})
     for name in ("actor", "critic", "cost_critic"):
         assert _same(before[name], _params(getattr(model.policy, name))), f"{name} changed by Eq. 6.8"
     assert not _same(before["regulator"], _params(model.policy.regulator))
@@ -125,8 +128,9 @@ def test_regulator_converges_to_the_optimum_of_eq_6_9(toy_env, lam: float) -> No
     actions = th.full((64, 1), a)
     with th.no_grad():
         rho0 = model.policy.scale(obs, actions).mean().item()
+    opt = model._minimiser()
     for _ in range(300):
-        model._update_regulator(obs, actions)
+        updates.regulator_update(model, obs, actions, opt, {})
     with th.no_grad():
         rho = model.policy.scale(obs, actions)
     optimum = np.sqrt(lam / (10 * beta * a**2))

@@ -4,7 +4,8 @@
 class: `train`, `_store_transition`, `_sample_action` and `log_quantities` are replaced on the instance.
 One gradient step of Algorithm 1 (temperature, reward critic Eq. 6.5, actor Eq. 6.6, cost critics
 Eq. 6.7, regulator Eq. 6.8, target lerp), the batch sampling included, is one function of device tensors:
-gradients by `torch.autograd.grad`, Adam as tensor ops with a device-side step count, losses summed into
+the eager path's `updates.sac_reg_step` itself, run with a `TensorMinimiser` (gradients by
+`torch.autograd.grad`, Adam as tensor ops with a device-side step count), losses summed into
 a device accumulator that `log_quantities()` reads back (once per CSV row). On CUDA that function is
 compiled with `torch.compile` and the whole step, backward passes included, is captured once with
 `torch.cuda.graph` and replayed; on CPU it runs uncompiled (the equivalence test runs it that way).
@@ -23,12 +24,13 @@ from typing import Any
 
 import numpy as np
 import torch as th
-import torch.nn.functional as F
 
-from chapters.ch6_regulator.regulated import LOG_KEYS, UPDATE_ORDERS
-from chapters.ch6_regulator.regulator import regulator_loss
+from chapters.ch6_regulator.regulated import LOG_KEYS
 from chapters.ch6_regulator.sac_reg import SACReg
+from chapters.ch6_regulator.updates import UPDATE_ORDERS, sac_reg_step
 from chapters.common.device_buffer import DeviceReplayBuffer, check_supported
+from chapters.common.minimisers import TensorMinimiser
+from chapters.common.tensor_adam import TensorAdam
 
 FAST_CHOICES = ("auto", True, False)
 #: Keys the gradient step accumulates on the device (the acting keys rho_* / c_hat_mean stay eager).
@@ -44,91 +46,6 @@ STEP_KEYS = (
 PATCHED = ("train", "_store_transition", "_sample_action", "log_quantities", "get_parameters",
            "set_parameters", "load_replay_buffer", "_excluded_save_params", "fast_path")  # fmt: skip
 WARMUP_STEPS = 3  # eager (compiled) steps on a side stream before a CUDA graph is captured
-
-
-class TensorAdam:
-    """Adam / AdamW as device tensor ops (no host sync), mirroring one `torch.optim` optimiser.
-
-    Same update as `torch.optim.Adam` (Kingma & Ba): m <- lerp(m, g, 1-b1), v <- b2 v + (1-b2) g^2,
-    p <- p - lr / (1-b1^t) * m / (sqrt(v) / sqrt(1-b2^t) + eps).
-    """
-
-    SUPPORTED: tuple[type[th.optim.Optimizer], ...] = (th.optim.Adam, th.optim.AdamW)
-
-    def __init__(self, optimizer: th.optim.Optimizer, device: th.device) -> None:
-        if type(optimizer) not in self.SUPPORTED:
-            valid = ", ".join(c.__name__ for c in self.SUPPORTED)
-            raise ValueError(
-                f"fast path: optimizer {type(optimizer).__name__} is not supported (valid: {valid})"
-            )
-        if len(optimizer.param_groups) != 1:
-            raise ValueError("fast path: optimizers with several param groups are not supported (valid: 1)")
-        group = optimizer.param_groups[0]
-        for key in ("amsgrad", "maximize"):
-            if group.get(key):
-                raise ValueError(f"fast path: Adam option {key}=True is not supported (valid: False)")
-        self.optimizer, self.device = optimizer, device
-        self.params: list[th.Tensor] = list(group["params"])
-        self.beta1, self.beta2 = (float(b) for b in group["betas"])
-        self.eps, self.weight_decay = float(group["eps"]), float(group["weight_decay"])
-        self.decoupled = isinstance(optimizer, th.optim.AdamW)
-        self.lr = th.zeros((), device=device)
-        self.step_t = th.zeros((), device=device)
-        self.exp_avg = [th.zeros_like(p) for p in self.params]
-        self.exp_avg_sq = [th.zeros_like(p) for p in self.params]
-        self._lr_value = float("nan")
-        self.load_from_optimizer()
-
-    def set_lr(self, value: float) -> None:
-        """Copy a new learning rate to the device (only when it changed: no kernel per step)."""
-        if value != self._lr_value:
-            self.lr.fill_(value)
-            self._lr_value = value
-
-    def load_from_optimizer(self) -> None:
-        """Copy the torch optimiser's state into this one, in place."""
-        self.set_lr(float(self.optimizer.param_groups[0]["lr"]))
-        states = [self.optimizer.state.get(p, {}) for p in self.params]
-        steps = {float(s["step"]) for s in states if "step" in s}
-        if len(steps) > 1 or (steps and any("step" not in s for s in states)):
-            raise ValueError("fast path: optimizer parameters are at different steps")
-        self.step_t.fill_(steps.pop() if steps else 0.0)
-        for state, m, v in zip(states, self.exp_avg, self.exp_avg_sq, strict=True):
-            m.copy_(state["exp_avg"]) if "exp_avg" in state else m.zero_()
-            v.copy_(state["exp_avg_sq"]) if "exp_avg_sq" in state else v.zero_()
-
-    def store_to_optimizer(self) -> None:
-        """Write this state back into the torch optimiser (as its own `step()` would have left it)."""
-        group = self.optimizer.param_groups[0]
-        step = float(self.step_t)
-        if step == 0:
-            return
-        on_device = bool(group.get("fused") or group.get("capturable"))
-        for p, m, v in zip(self.params, self.exp_avg, self.exp_avg_sq, strict=True):
-            step_t = th.tensor(step, dtype=th.float32, device=p.device if on_device else "cpu")
-            self.optimizer.state[p] = {"step": step_t, "exp_avg": m.clone(), "exp_avg_sq": v.clone()}
-
-    @th.no_grad()
-    def step(self, grads: list[th.Tensor] | tuple[th.Tensor, ...]) -> None:
-        """One Adam step with `grads` (one per parameter, in order)."""
-        grads = list(grads)
-        self.step_t.add_(1)
-        t = self.step_t.double()  # bias corrections in float64, as torch's (host-side) Adam computes them
-        bc1 = (1 - th.pow(self.beta1, t)).float()
-        bc2_sqrt = th.sqrt(1 - th.pow(self.beta2, t)).float()
-        if self.weight_decay and self.decoupled:
-            th._foreach_mul_(self.params, 1 - self.lr * self.weight_decay)
-        elif self.weight_decay:
-            grads = th._foreach_add(grads, self.params, alpha=self.weight_decay)
-        th._foreach_lerp_(self.exp_avg, grads, 1 - self.beta1)
-        th._foreach_mul_(self.exp_avg_sq, self.beta2)
-        th._foreach_addcmul_(self.exp_avg_sq, grads, grads, value=1 - self.beta2)
-        denom = th._foreach_sqrt(self.exp_avg_sq)
-        th._foreach_div_(denom, bc2_sqrt)
-        th._foreach_add_(denom, self.eps)
-        update = th._foreach_div(self.exp_avg, denom)
-        th._foreach_mul_(update, self.lr / bc1)
-        th._foreach_sub_(self.params, update)
 
 
 def actor_sample(actor: Any, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
@@ -185,6 +102,7 @@ class FastSACRegTrainer:
         }
         if model.ent_coef_optimizer is not None:
             self.opt["ent"] = TensorAdam(model.ent_coef_optimizer, self.device)
+        self.minimiser = TensorMinimiser(self.opt)
         self.targets = [
             (list(model.critic.parameters()), list(model.critic_target.parameters())),
             (list(policy.cost_critic.parameters()), list(policy.cost_critic_target.parameters())),
@@ -209,64 +127,10 @@ class FastSACRegTrainer:
         self.gradient_step(self.buffer.sample(batch_size), update_targets)
 
     def gradient_step(self, batch: Any, update_targets: bool = True) -> None:
-        """Algorithm 1, lines 8-12, on `batch` (any object with `CostReplayBufferSamples`' fields)."""
-        m, policy = self.model, self.model.policy
-        actions_pi, log_prob = actor_sample(m.actor, batch.observations)
-        if "ent" in self.opt:  # SAC's temperature step; the coefficient used is the one before it
-            ent_coef = th.exp(m.log_ent_coef.detach())
-            grad = -(log_prob.detach() + m.target_entropy).mean().reshape(1)
-            self.opt["ent"].step([grad])
-        else:
-            ent_coef = m.ent_coef_tensor
-        out: dict[str, th.Tensor] = {"ent_coef": ent_coef.reshape(())}
-        cache: dict[str, th.Tensor] = {}
-
-        def next_step() -> tuple[th.Tensor, th.Tensor]:
-            if not cache:  # a' ~ pi(s') and rho' * a', computed once, when first needed (as the eager path)
-                with th.no_grad():
-                    a_next, logp_next = actor_sample(m.actor, batch.next_observations)
-                    cache["scaled"] = a_next * policy.scale(batch.next_observations, a_next)
-                    cache["logp"] = logp_next
-            return cache["scaled"], cache["logp"]
-
-        def critic() -> None:  # Eq. (6.5)
-            scaled, logp = next_step()
-            with th.no_grad():
-                next_q = th.cat(m.critic_target(batch.next_observations, scaled), dim=1)
-                next_q = next_q.min(dim=1, keepdim=True)[0] - ent_coef * logp
-                target = m.reward_scale * batch.rewards + (1 - batch.dones) * m.gamma * next_q
-            loss = 0.5 * sum(F.mse_loss(q, target) for q in m.critic(batch.observations, batch.actions))
-            self._minimise("critic", loss, out, "critic_loss")
-
-        def actor() -> None:  # Eq. (6.6): gradients reach pi through rho * a, never through rho
-            with th.no_grad():
-                rho = policy.scale(batch.observations, actions_pi.detach())
-            q_pi = th.cat(m.critic(batch.observations, actions_pi * rho), dim=1).min(dim=1, keepdim=True)[0]
-            self._minimise("actor", (ent_coef * log_prob - q_pi).mean(), out, "actor_loss")
-
-        def cost() -> None:  # Eq. (6.7) on the executed action
-            with th.no_grad():
-                next_cost = policy.cost_estimate(
-                    batch.next_observations, next_step()[0], m.target_agg, "target"
-                )
-                target = batch.costs + (1 - batch.dones) * m.cost_gamma * next_cost
-            loss = sum(F.mse_loss(c, target) for c in policy.cost_critic(batch.observations, batch.actions))
-            self._minimise("cost", loss, out, "cost_critic_loss")
-
-        def regulator() -> None:  # Eq. (6.8): only the regulator steps
-            actions = actions_pi.detach()
-            rho = policy.scale(batch.observations, actions)
-            value = th.cat(policy.cost_critic(batch.observations, actions * rho), dim=1).max(
-                dim=1, keepdim=True
-            )[0]
-            if m.cost_clip is not None:
-                out["cost_clip_fraction"] = ((value < 0) | (value > m.cost_clip)).float().mean()
-            loss = regulator_loss(policy.clip_cost(value), rho, m.beta, m.lam)
-            self._minimise("regulator", loss, out, "regulator_loss")
-
-        steps = {"critic": critic, "actor": actor, "cost": cost, "regulator": regulator}
-        for name in UPDATE_ORDERS[m.update_order]:
-            steps[name]()
+        """Algorithm 1, lines 8-12, on `batch` (any object with `CostReplayBufferSamples`' fields): the
+        eager path's `sac_reg_step` with tensor gradients and Adam, then the target lerp."""
+        m = self.model
+        out = sac_reg_step(m, batch, self.minimiser, lambda obs: actor_sample(m.actor, obs))
         if update_targets:
             with th.no_grad():
                 for params, targets in self.targets:
@@ -275,11 +139,6 @@ class FastSACRegTrainer:
         values = th.stack([out.get(k, zero).detach().double() for k in STEP_KEYS])
         self.acc.add_(values)
         self.count.add_(1)
-
-    def _minimise(self, name: str, loss: th.Tensor, out: dict[str, th.Tensor], key: str) -> None:
-        opt = self.opt[name]
-        opt.step(th.autograd.grad(loss, opt.params))
-        out[key] = loss.detach()
 
     # -- driving it -----------------------------------------------------------------------------
     def _compiled(self) -> Callable[[bool, int], None]:

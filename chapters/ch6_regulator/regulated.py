@@ -1,31 +1,24 @@
-"""What SAC-Reg and TD3-Reg share: regulated action sampling, the cost-critic and regulator updates.
+"""What SAC-Reg and TD3-Reg share: regulated action sampling, the eager optimisers, logging, saving.
 
 Algorithm 1 of the thesis: the executed and stored action is rho * a (Eq. 6.4); the cost critics are
 trained on it by Eq. (6.7); the regulator only by Eq. (6.8); rho is detached from the reward critic,
-cost critic and actor updates (Sec. 6.4.3).
+cost critic and actor updates (Sec. 6.4.3). The updates themselves are written once, in `updates.py`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import torch as th
-import torch.nn.functional as F
 from stable_baselines3.common.noise import ActionNoise
 
-from chapters.ch6_regulator.regulator import regulator_loss
-from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSamples
+from chapters.ch6_regulator.updates import UPDATE_ORDERS
+from chapters.common.cost_buffer import CostReplayBuffer
 from chapters.common.exact_speedups import ExactSpeedupsMixin
 from chapters.common.loss_stats import LossStats
+from chapters.common.minimisers import OptimizerMinimiser
 
-#: Order of the updates inside one gradient step. 'thesis' is Algorithm 1 (reward critic and actor,
-#: then cost critics, then regulator); 'code' is the authors' released SAC-Regulator.
-UPDATE_ORDERS: dict[str, tuple[str, ...]] = {
-    "thesis": ("critic", "actor", "cost", "regulator"),
-    "code": ("actor", "regulator", "critic", "cost"),
-}
 TARGET_AGGREGATES = ("max", "min")
 
 #: Columns every regulated method adds to the training CSV (NaN until there is data).
@@ -129,44 +122,23 @@ class RegulatedAlgorithm(ExactSpeedupsMixin):
         self._stats.add("c_hat_mean", float(c_hat.mean()))
         return self.policy.unscale_action(executed), executed
 
-    # -- learning: Eqs. (6.7) and (6.8) -----------------------------------------------------------
-    def _update_cost_critic(self, batch: CostReplayBufferSamples, next_scaled: th.Tensor) -> None:
-        """Eq. (6.7) on the executed action; the target aggregates the twin target critics."""
-        with th.no_grad():
-            next_cost = self.policy.cost_estimate(
-                batch.next_observations, next_scaled, self.target_agg, critic="target"
-            )
-            target = batch.costs + (1 - batch.dones) * self.cost_gamma * next_cost
-        current = self.policy.cost_critic(batch.observations, batch.actions)
-        loss = sum(F.mse_loss(c, target) for c in current)
-        self.policy.cost_critic.optimizer.zero_grad()
-        loss.backward()
-        self.policy.cost_critic.optimizer.step()
-        self._stats.add("cost_critic_loss", loss.item())
+    # -- learning: Algorithm 1, lines 8-12 (chapters/ch6_regulator/updates.py) ---------------------
+    def _minimiser(self) -> OptimizerMinimiser:
+        """The eager path's optimisers by the names the update functions use."""
+        optimizers = {
+            "actor": self.actor.optimizer,  # type: ignore[attr-defined]
+            "critic": self.critic.optimizer,  # type: ignore[attr-defined]
+            "cost": self.policy.cost_critic.optimizer,
+            "regulator": self.policy.regulator.optimizer,
+        }
+        if getattr(self, "ent_coef_optimizer", None) is not None:
+            optimizers["ent"] = self.ent_coef_optimizer  # type: ignore[attr-defined]
+        return OptimizerMinimiser(optimizers, self.exact_speedups)
 
-    def _update_regulator(self, obs: th.Tensor, actions: th.Tensor) -> None:
-        """Eq. (6.8): only the regulator's optimiser steps; the cost critics pass gradients through
-        (to the action only: their weights are frozen with exact_speedups)."""
-        actions = actions.detach()
-        regulator = self.policy.regulator
-        with self._frozen(self.policy.cost_critic, keep=regulator.parameters()):
-            rho = self.policy.scale(obs, actions)
-            both = th.cat(self.policy.cost_critic(obs, actions * rho), dim=1)
-            cost = both.max(dim=1, keepdim=True)[0]
-            if self.cost_clip is not None:
-                clipped = (cost < 0) | (cost > self.cost_clip)
-                self._stats.add("cost_clip_fraction", float(clipped.float().mean()))
-            loss = regulator_loss(self.policy.clip_cost(cost), rho, self.beta, self.lam)
-            regulator.optimizer.zero_grad()
-            loss.backward()
-        regulator.optimizer.step()
-        self._stats.add("regulator_loss", loss.item())
-
-    def _run_updates(self, steps: dict[str, Callable[[], None]]) -> None:
-        """Run the named updates of one gradient step in the configured order (skipping absent ones)."""
-        for name in UPDATE_ORDERS[self.update_order]:
-            if name in steps:
-                steps[name]()
+    def _record(self, out: dict[str, th.Tensor]) -> None:
+        """Add one gradient step's losses to the CSV statistics."""
+        for key, value in out.items():
+            self._stats.add(key, value.item())
 
     # -- logging and saving -----------------------------------------------------------------------
     def _reset_log_stats(self) -> None:

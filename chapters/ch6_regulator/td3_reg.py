@@ -9,13 +9,12 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-import torch as th
-import torch.nn.functional as F
 from stable_baselines3 import TD3
 from stable_baselines3.common.policies import BasePolicy
 
 from chapters.ch6_regulator.policies import RegTD3Policy
 from chapters.ch6_regulator.regulated import RegulatedAlgorithm
+from chapters.ch6_regulator.updates import td3_reg_step
 from chapters.common.cost_buffer import CostReplayBufferSamples
 
 
@@ -49,45 +48,7 @@ class TD3Reg(RegulatedAlgorithm, TD3):
 
     def _gradient_step(self, batch: CostReplayBufferSamples, delayed: bool) -> None:
         """The updates of Algorithm 1 in the configured order; the actor only on TD3's delayed steps."""
-        with th.no_grad():
-            noise = batch.actions.clone().normal_(0, self.target_policy_noise)
-            noise = noise.clamp(-self.target_noise_clip, self.target_noise_clip)
-            a_next = (self.actor_target(batch.next_observations) + noise).clamp(-1, 1)
-            next_scaled = a_next * self.policy.scale(batch.next_observations, a_next)
-            actions_pi = self.actor(batch.observations)
-        steps = {
-            "critic": lambda: self._update_reward_critic(batch, next_scaled),
-            "cost": lambda: self._update_cost_critic(batch, next_scaled),
-            "regulator": lambda: self._update_regulator(batch.observations, actions_pi),
-        }
-        if delayed:
-            steps["actor"] = lambda: self._update_actor(batch.observations)
-        self._run_updates(steps)
+        self._record(td3_reg_step(self, batch, delayed, self._minimiser()))
 
-    def _update_reward_critic(self, batch: CostReplayBufferSamples, next_scaled: th.Tensor) -> None:
-        """Eq. (6.5) with TD3's clipped double-Q target on the regulated, smoothed next action."""
-        with th.no_grad():
-            next_q = th.cat(self.critic_target(batch.next_observations, next_scaled), dim=1)
-            target = (
-                self.reward_scale * batch.rewards
-                + (1 - batch.dones) * self.gamma * next_q.min(dim=1, keepdim=True)[0]
-            )
-        current = self.critic(batch.observations, batch.actions)
-        loss = sum(F.mse_loss(q, target) for q in current)
-        self.critic.optimizer.zero_grad()
-        loss.backward()
-        self.critic.optimizer.step()
-        self._stats.add("critic_loss", loss.item())
 
-    def _update_actor(self, obs: th.Tensor) -> None:
-        """Eq. (6.6): maximise Q1 of the regulated action; rho is detached (and the critic's weights
-        frozen with exact_speedups)."""
-        actions = self.actor(obs)
-        with th.no_grad():
-            rho = self.policy.scale(obs, actions.detach())
-        with self._frozen(self.critic, keep=self.actor.parameters()):
-            loss = -self.critic.q1_forward(obs, actions * rho).mean()
-            self.actor.optimizer.zero_grad()
-            loss.backward()
-        self.actor.optimizer.step()
-        self._stats.add("actor_loss", loss.item())
+__all__ = ["TD3Reg"]
