@@ -73,25 +73,34 @@ def test_predict_returns_the_regulated_action(cls) -> None:
     assert not np.allclose(action, raw.numpy()[0])
 
 
+class WithoutRegulator:
+    """The model's eager minimiser, except that the regulator's loss (Eq. 6.8) is never applied."""
+
+    def __init__(self, model) -> None:
+        self.inner = model._minimiser()
+        self.frozen = self.inner.frozen
+
+    def minimise(self, name: str, loss: th.Tensor) -> None:
+        if name != "regulator":
+            self.inner.minimise(name, loss)
+
+
+@pytest.mark.parametrize("exact", [True, False])
 @pytest.mark.parametrize("cls", ALGOS)
-def test_critic_and_actor_updates_leave_the_regulator_unchanged(cls, toy_env) -> None:
-    model = _filled(cls, toy_env)
+def test_critic_and_actor_updates_leave_the_regulator_unchanged(cls, exact: bool, toy_env) -> None:
+    """rho is detached from the reward critic, actor and cost critic updates (Sec. 6.4.3): the real
+    gradient step, without Eq. 6.8, sends no gradient into the regulator and moves every other net."""
+    model = _filled(cls, toy_env, exact_speedups=exact)
     batch = model.replay_buffer.sample(64)
     reg, actor = _params(model.policy.regulator), _params(model.actor)
     critic, cost = _params(model.critic), _params(model.policy.cost_critic)
-    next_scaled = batch.actions  # any regulated next action will do for the update mechanics
-    opt, out = model._minimiser(), {}
+    model.policy.regulator.zero_grad(set_to_none=True)
     if cls is SACReg:
-        a_pi, logp = model.actor.action_log_prob(batch.observations)
-        coef = th.tensor(0.1)
-        next_logp = th.zeros_like(logp).reshape(-1, 1)
-        updates.sac_reward_critic_update(model, batch, next_scaled, next_logp, coef, opt, out)
-        updates.sac_actor_update(model, batch.observations, a_pi, logp.reshape(-1, 1), coef, opt, out)
+        out = updates.sac_reg_step(model, batch, WithoutRegulator(model), model._sample)
     else:
-        updates.td3_reward_critic_update(model, batch, next_scaled, opt, out)
-        updates.td3_actor_update(model, batch.observations, opt, out)
-    updates.cost_critic_update(model, batch, next_scaled, opt, out)
-    assert set(out) == {"critic_loss", "actor_loss", "cost_critic_loss"}
+        out = updates.td3_reg_step(model, batch, True, WithoutRegulator(model))
+    assert {"critic_loss", "actor_loss", "cost_critic_loss", "regulator_loss"} <= set(out)
+    assert all(p.grad is None for p in model.policy.regulator.parameters()), "a gradient reached rho"
     assert _same(reg, _params(model.policy.regulator)), "rho must be detached from critic and actor updates"
     assert not _same(actor, _params(model.actor))
     assert not _same(critic, _params(model.critic))

@@ -19,6 +19,15 @@ import torch.nn.functional as F
 
 from chapters.ch6_regulator.regulator import regulator_loss
 from chapters.common.minimisers import Minimiser
+from chapters.common.off_policy_updates import (
+    Sampler,
+    sac_actor_update,
+    sac_critic_update,
+    sac_temperature_update,
+    td3_actor_update,
+    td3_critic_update,
+    td3_target_actions,
+)
 
 #: Order of the updates inside one gradient step. 'thesis' is Algorithm 1 (reward critic and actor,
 #: then cost critics, then regulator); 'code' is the authors' released SAC-Regulator.
@@ -26,8 +35,6 @@ UPDATE_ORDERS: dict[str, tuple[str, ...]] = {
     "thesis": ("critic", "actor", "cost", "regulator"),
     "code": ("actor", "regulator", "critic", "cost"),
 }
-#: (a, log pi(a|s)) of the squashed Gaussian for a batch of observations, log-probs of shape (batch, 1).
-Sampler = Callable[[th.Tensor], tuple[th.Tensor, th.Tensor]]
 #: A step's detached losses and statistics, by `LOG_KEYS` name.
 Out = dict[str, th.Tensor]
 
@@ -65,47 +72,7 @@ def regulator_update(m: Any, obs: th.Tensor, actions: th.Tensor, opt: Minimiser,
     out["regulator_loss"] = loss.detach()
 
 
-# -- SAC-Reg ----------------------------------------------------------------------------------------
-def sac_temperature_update(m: Any, log_prob: th.Tensor, opt: Minimiser, out: Out) -> th.Tensor:
-    """SAC's temperature step (unchanged); returns the coefficient this gradient step uses (the one
-    before the step, as SB3)."""
-    if m.ent_coef_optimizer is None or m.log_ent_coef is None:
-        coef = m.ent_coef_tensor
-    else:
-        coef = th.exp(m.log_ent_coef.detach())
-        opt.minimise("ent", -(m.log_ent_coef * (log_prob + m.target_entropy).detach()).mean())
-    out["ent_coef"] = coef.detach().reshape(())
-    return coef
-
-
-def sac_reward_critic_update(
-    m: Any, batch: Any, next_scaled: th.Tensor, next_logp: th.Tensor, ent_coef: th.Tensor, opt: Minimiser,
-    out: Out,
-) -> None:  # fmt: skip
-    """Eq. (6.5): the soft target bootstraps on the regulated next action; the entropy term uses a'."""
-    with th.no_grad():
-        next_q = th.cat(m.critic_target(batch.next_observations, next_scaled), dim=1)
-        next_q = next_q.min(dim=1, keepdim=True)[0] - ent_coef * next_logp
-        target = m.reward_scale * batch.rewards + (1 - batch.dones) * m.gamma * next_q
-    loss = 0.5 * sum(F.mse_loss(q, target) for q in m.critic(batch.observations, batch.actions))
-    opt.minimise("critic", loss)
-    out["critic_loss"] = loss.detach()
-
-
-def sac_actor_update(
-    m: Any, obs: th.Tensor, actions_pi: th.Tensor, log_prob: th.Tensor, ent_coef: th.Tensor, opt: Minimiser,
-    out: Out,
-) -> None:  # fmt: skip
-    """Eq. (6.6) with SAC's entropy term: gradients reach pi through rho * a, never through rho."""
-    with th.no_grad():
-        rho = m.policy.scale(obs, actions_pi.detach())
-    with opt.frozen(m.critic, keep=m.actor.parameters()):
-        q_pi = th.cat(m.critic(obs, actions_pi * rho), dim=1).min(dim=1, keepdim=True)[0]
-        loss = (ent_coef * log_prob - q_pi).mean()
-        opt.minimise("actor", loss)
-    out["actor_loss"] = loss.detach()
-
-
+# -- SAC-Reg: SAC's updates (chapters/common/off_policy_updates.py) on the regulated action ----------
 def sac_reg_step(m: Any, batch: Any, opt: Minimiser, sample: Sampler) -> Out:
     """Algorithm 1, lines 8-12 (without the target update): the temperature, then the four updates in
     `m.update_order`. `sample` draws (a, log pi) from the actor; a' ~ pi(s') and rho' * a' are drawn
@@ -122,9 +89,20 @@ def sac_reg_step(m: Any, batch: Any, opt: Minimiser, sample: Sampler) -> Out:
                 cache["scaled"] = a_next * m.policy.scale(batch.next_observations, a_next)
         return cache["scaled"], cache["logp"]
 
+    def critic() -> None:  # Eq. (6.5): bootstrap on rho' * a'; the entropy term uses the raw a'
+        scaled, logp = next_step()
+        rewards = m.reward_scale * batch.rewards
+        sac_critic_update(m, batch, scaled, logp, ent_coef, opt, out, rewards=rewards, discount=m.gamma)
+
+    def actor() -> None:  # Eq. (6.6): gradients reach pi through rho * a, never through rho
+        obs = batch.observations
+        with th.no_grad():
+            rho = m.policy.scale(obs, actions_pi.detach())
+        sac_actor_update(m, obs, actions_pi * rho, log_prob, ent_coef, opt, out)
+
     run_in_order(m.update_order, {
-        "critic": lambda: sac_reward_critic_update(m, batch, *next_step(), ent_coef, opt, out),
-        "actor": lambda: sac_actor_update(m, batch.observations, actions_pi, log_prob, ent_coef, opt, out),
+        "critic": critic,
+        "actor": actor,
         "cost": lambda: cost_critic_update(m, batch, next_step()[0], opt, out),
         "regulator": lambda: regulator_update(m, batch.observations, actions_pi, opt, out),
     })  # fmt: skip
@@ -132,45 +110,30 @@ def sac_reg_step(m: Any, batch: Any, opt: Minimiser, sample: Sampler) -> Out:
 
 
 # -- TD3-Reg ----------------------------------------------------------------------------------------
-def td3_reward_critic_update(m: Any, batch: Any, next_scaled: th.Tensor, opt: Minimiser, out: Out) -> None:
-    """Eq. (6.5) with TD3's clipped double-Q target on the regulated, smoothed next action."""
-    with th.no_grad():
-        next_q = th.cat(m.critic_target(batch.next_observations, next_scaled), dim=1)
-        next_q = next_q.min(dim=1, keepdim=True)[0]
-        target = m.reward_scale * batch.rewards + (1 - batch.dones) * m.gamma * next_q
-    loss = sum(F.mse_loss(q, target) for q in m.critic(batch.observations, batch.actions))
-    opt.minimise("critic", loss)
-    out["critic_loss"] = loss.detach()
-
-
-def td3_actor_update(m: Any, obs: th.Tensor, opt: Minimiser, out: Out) -> None:
-    """Eq. (6.6): maximise Q1 of the regulated action; rho is detached."""
-    actions = m.actor(obs)
-    with th.no_grad():
-        rho = m.policy.scale(obs, actions.detach())
-    with opt.frozen(m.critic, keep=m.actor.parameters()):
-        loss = -m.critic.q1_forward(obs, actions * rho).mean()
-        opt.minimise("actor", loss)
-    out["actor_loss"] = loss.detach()
-
-
 def td3_reg_step(m: Any, batch: Any, delayed: bool, opt: Minimiser) -> Out:
     """The updates of Algorithm 1 in `m.update_order`; the actor only on TD3's delayed steps. The
     target next action is the smoothed target-policy action, regulated by the online regulator."""
     out: Out = {}
+    a_next = td3_target_actions(m, batch)
     with th.no_grad():
-        noise = batch.actions.clone().normal_(0, m.target_policy_noise)
-        noise = noise.clamp(-m.target_noise_clip, m.target_noise_clip)
-        a_next = (m.actor_target(batch.next_observations) + noise).clamp(-1, 1)
         next_scaled = a_next * m.policy.scale(batch.next_observations, a_next)
         actions_pi = m.actor(batch.observations)
+
+    def regulated(actions: th.Tensor) -> th.Tensor:  # Eq. (6.6): rho * a with rho detached
+        with th.no_grad():
+            rho = m.policy.scale(batch.observations, actions.detach())
+        return actions * rho
+
+    rewards = m.reward_scale * batch.rewards
     steps = {
-        "critic": lambda: td3_reward_critic_update(m, batch, next_scaled, opt, out),
+        "critic": lambda: td3_critic_update(
+            m, batch, next_scaled, opt, out, rewards=rewards, discount=m.gamma
+        ),
         "cost": lambda: cost_critic_update(m, batch, next_scaled, opt, out),
         "regulator": lambda: regulator_update(m, batch.observations, actions_pi, opt, out),
     }
     if delayed:
-        steps["actor"] = lambda: td3_actor_update(m, batch.observations, opt, out)
+        steps["actor"] = lambda: td3_actor_update(m, batch.observations, opt, out, to_critic=regulated)
     run_in_order(m.update_order, steps)
     return out
 
@@ -180,11 +143,6 @@ __all__ = [
     "cost_critic_update",
     "regulator_update",
     "run_in_order",
-    "sac_actor_update",
     "sac_reg_step",
-    "sac_reward_critic_update",
-    "sac_temperature_update",
-    "td3_actor_update",
     "td3_reg_step",
-    "td3_reward_critic_update",
 ]

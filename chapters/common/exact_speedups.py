@@ -24,16 +24,17 @@ chapter.
 from __future__ import annotations
 
 import operator
-from collections.abc import Iterable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 from stable_baselines3 import SAC, TD3
 from stable_baselines3.common.utils import polyak_update
 from torch import nn
+
+from chapters.common.minimisers import OptimizerMinimiser, frozen
+from chapters.common.off_policy_updates import sac_step, td3_step
 
 #: Optimisers with a fused kernel (`fused=True`); `exact_speedups` needs one of these.
 FUSABLE_OPTIMIZERS: tuple[type[torch.optim.Optimizer], ...] = (torch.optim.Adam, torch.optim.AdamW)
@@ -42,30 +43,6 @@ FUSABLE_OPTIMIZERS: tuple[type[torch.optim.Optimizer], ...] = (torch.optim.Adam,
 SAC_LOG_KEYS = ("ent_coef", "actor_loss", "critic_loss", "ent_coef_loss")
 #: (online tensors, target tensors) of one network.
 TensorPair = tuple[Iterable[torch.Tensor], Iterable[torch.Tensor]]
-
-
-@contextmanager
-def frozen(*modules: nn.Module, keep: Iterable[nn.Parameter] = (), enabled: bool = True) -> Iterator[None]:
-    """Turn `requires_grad` off on the modules' parameters (except `keep`), restore it on exit.
-
-    Saving 1 (about -8 % of SAC-Reg's step): a critic inside the actor's loss (Eq. 6.6) or the
-    regulator's (Eq. 6.8) needs gradients w.r.t. its input action only, not its weights. The forward
-    pass must run inside the context (autograd records which leaves need gradients then). `keep`: the
-    stepping optimiser's parameters, in case a module shares some (e.g. a shared features extractor).
-    """
-    if not enabled:
-        yield
-        return
-    kept = {id(p) for p in keep}
-    params = [p for m in modules for p in m.parameters() if id(p) not in kept]
-    flags = [p.requires_grad for p in params]
-    for p in params:
-        p.requires_grad_(False)
-    try:
-        yield
-    finally:
-        for p, flag in zip(params, flags, strict=True):
-            p.requires_grad_(flag)
 
 
 class FastTanh(nn.Module):
@@ -183,10 +160,21 @@ class ExactSpeedupsMixin:
 
 
 class ExactSAC(ExactSpeedupsMixin, SAC):
-    """SB3's SAC (same losses, order, random draws and logs) with the exact savings 1, 2 and 4."""
+    """SB3's SAC (same losses, order, random draws and logs) with the exact savings 1, 2 and 4; the
+    step is `off_policy_updates.sac_step`, written once."""
+
+    def _minimiser(self) -> OptimizerMinimiser:
+        optimizers = {"actor": self.actor.optimizer, "critic": self.critic.optimizer}
+        if self.ent_coef_optimizer is not None:
+            optimizers["ent"] = self.ent_coef_optimizer
+        return OptimizerMinimiser(optimizers, self.exact_speedups)
+
+    def _sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        actions, log_prob = self.actor.action_log_prob(obs)
+        return actions, log_prob.reshape(-1, 1)
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        """SB3 SAC's `train`; with exact_speedups the actor loss runs with the critic frozen."""
+        """SB3 SAC's `train` (exact_speedups=False: SB3's own code, the reference)."""
         if not self.exact_speedups:
             return super().train(gradient_steps, batch_size)
         self.policy.set_training_mode(True)
@@ -195,42 +183,13 @@ class ExactSAC(ExactSpeedupsMixin, SAC):
             optimizers.append(self.ent_coef_optimizer)
         self._update_learning_rate(optimizers)
         logs: dict[str, list[float]] = {k: [] for k in SAC_LOG_KEYS}
+        minimiser = self._minimiser()
         for gradient_step in range(gradient_steps):
             batch = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
-            discounts = batch.discounts if batch.discounts is not None else self.gamma
             if self.use_sde:
                 self.actor.reset_noise()
-            actions_pi, log_prob = self.actor.action_log_prob(batch.observations)
-            log_prob = log_prob.reshape(-1, 1)
-            if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
-                ent_coef = torch.exp(self.log_ent_coef.detach())  # temperature loss (SAC v2)
-                ent_loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
-                logs["ent_coef_loss"].append(ent_loss.item())
-                self.ent_coef_optimizer.zero_grad()
-                ent_loss.backward()
-                self.ent_coef_optimizer.step()
-            else:
-                ent_coef = self.ent_coef_tensor
-            logs["ent_coef"].append(ent_coef.item())
-            with torch.no_grad():  # soft Bellman target, min over the target twins
-                next_a, next_logp = self.actor.action_log_prob(batch.next_observations)
-                next_q = torch.cat(self.critic_target(batch.next_observations, next_a), dim=1)
-                next_q = next_q.min(dim=1, keepdim=True)[0] - ent_coef * next_logp.reshape(-1, 1)
-                target = batch.rewards + (1 - batch.dones) * discounts * next_q
-            current = self.critic(batch.observations, batch.actions)
-            critic_loss = 0.5 * sum(F.mse_loss(q, target) for q in current)
-            logs["critic_loss"].append(critic_loss.item())  # type: ignore[union-attr]
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()  # type: ignore[union-attr]
-            self.critic.optimizer.step()
-            with self._frozen(self.critic, keep=self.actor.parameters()):
-                q_pi = torch.cat(self.critic(batch.observations, actions_pi), dim=1)
-                q_pi = q_pi.min(dim=1, keepdim=True)[0]
-                actor_loss = (ent_coef * log_prob - q_pi).mean()
-                logs["actor_loss"].append(actor_loss.item())
-                self.actor.optimizer.zero_grad()
-                actor_loss.backward()
-            self.actor.optimizer.step()
+            for key, value in sac_step(self, batch, minimiser, self._sample).items():
+                logs[key].append(value.item())
             if gradient_step % self.target_update_interval == 0:
                 self._update_targets(
                     [(self.critic.parameters(), self.critic_target.parameters())],
@@ -244,38 +203,27 @@ class ExactSAC(ExactSpeedupsMixin, SAC):
 
 
 class ExactTD3(ExactSpeedupsMixin, TD3):
-    """SB3's TD3 (same losses, delays, random draws and logs) with the exact savings 1, 2 and 4."""
+    """SB3's TD3 (same losses, delays, random draws and logs) with the exact savings 1, 2 and 4; the
+    step is `off_policy_updates.td3_step`, written once."""
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
-        """SB3 TD3's `train`; with exact_speedups the actor loss runs with the critic frozen."""
+        """SB3 TD3's `train` (exact_speedups=False: SB3's own code, the reference)."""
         if not self.exact_speedups:
             return super().train(gradient_steps, batch_size)
         self.policy.set_training_mode(True)
         self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
+        minimiser = OptimizerMinimiser(
+            {"actor": self.actor.optimizer, "critic": self.critic.optimizer}, self.exact_speedups
+        )
         actor_losses, critic_losses = [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
             batch = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
-            discounts = batch.discounts if batch.discounts is not None else self.gamma
-            with torch.no_grad():  # target policy smoothing, clipped double-Q target
-                noise = batch.actions.clone().data.normal_(0, self.target_policy_noise)
-                noise = noise.clamp(-self.target_noise_clip, self.target_noise_clip)
-                next_a = (self.actor_target(batch.next_observations) + noise).clamp(-1, 1)
-                next_q = torch.cat(self.critic_target(batch.next_observations, next_a), dim=1)
-                target = batch.rewards + (1 - batch.dones) * discounts * next_q.min(dim=1, keepdim=True)[0]
-            critic_loss = sum(F.mse_loss(q, target) for q in self.critic(batch.observations, batch.actions))
-            critic_losses.append(critic_loss.item())  # type: ignore[union-attr]
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()  # type: ignore[union-attr]
-            self.critic.optimizer.step()
-            if self._n_updates % self.policy_delay == 0:  # delayed policy and target updates
-                with self._frozen(self.critic, keep=self.actor.parameters()):
-                    q1_pi = self.critic.q1_forward(batch.observations, self.actor(batch.observations))
-                    actor_loss = -q1_pi.mean()
-                    actor_losses.append(actor_loss.item())
-                    self.actor.optimizer.zero_grad()
-                    actor_loss.backward()
-                self.actor.optimizer.step()
+            delayed = self._n_updates % self.policy_delay == 0
+            out = td3_step(self, batch, delayed, minimiser)
+            critic_losses.append(out["critic_loss"].item())
+            if delayed:  # delayed policy and target updates
+                actor_losses.append(out["actor_loss"].item())
                 self._update_targets(
                     [
                         (self.critic.parameters(), self.critic_target.parameters()),

@@ -9,15 +9,38 @@ take), and the two cannot drift apart.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
-from contextlib import nullcontext
+from collections.abc import Iterable, Iterator, Mapping
+from contextlib import contextmanager, nullcontext
 from typing import Any, Protocol
 
 import torch
 from torch import nn
 
-from chapters.common.exact_speedups import frozen
 from chapters.common.tensor_adam import TensorAdam
+
+
+@contextmanager
+def frozen(*modules: nn.Module, keep: Iterable[nn.Parameter] = (), enabled: bool = True) -> Iterator[None]:
+    """Turn `requires_grad` off on the modules' parameters (except `keep`), restore it on exit.
+
+    Saving 1 of `exact_speedups.py` (about -8 % of SAC-Reg's step): a critic inside the actor's loss
+    (Eq. 6.6) or the regulator's (Eq. 6.8) needs gradients w.r.t. its input action only, not its weights. The forward
+    pass must run inside the context (autograd records which leaves need gradients then). `keep`: the
+    stepping optimiser's parameters, in case a module shares some (e.g. a shared features extractor).
+    """
+    if not enabled:
+        yield
+        return
+    kept = {id(p) for p in keep}
+    params = [p for m in modules for p in m.parameters() if id(p) not in kept]
+    flags = [p.requires_grad for p in params]
+    for p in params:
+        p.requires_grad_(False)
+    try:
+        yield
+    finally:
+        for p, flag in zip(params, flags, strict=True):
+            p.requires_grad_(flag)
 
 
 class Minimiser(Protocol):
@@ -68,4 +91,4 @@ class TensorMinimiser:
         opt.step(torch.autograd.grad(loss, opt.params))
 
 
-__all__ = ["Minimiser", "OptimizerMinimiser", "TensorMinimiser"]
+__all__ = ["Minimiser", "OptimizerMinimiser", "TensorMinimiser", "frozen"]
