@@ -24,9 +24,10 @@ def frozen(*modules: nn.Module, keep: Iterable[nn.Parameter] = (), enabled: bool
     """Turn `requires_grad` off on the modules' parameters (except `keep`), restore it on exit.
 
     Saving 1 of `exact_speedups.py` (about -8 % of SAC-Reg's step): a critic inside the actor's loss
-    (Eq. 6.6) or the regulator's (Eq. 6.8) needs gradients w.r.t. its input action only, not its weights. The forward
-    pass must run inside the context (autograd records which leaves need gradients then). `keep`: the
-    stepping optimiser's parameters, in case a module shares some (e.g. a shared features extractor).
+    (Eq. 6.6) or the regulator's (Eq. 6.8) needs gradients w.r.t. its input action only, not its
+    weights. The forward pass must run inside the context (autograd records which leaves need
+    gradients then). `keep`: the stepping optimiser's parameters, in case a module shares some (e.g. a
+    shared features extractor).
     """
     if not enabled:
         yield
@@ -60,10 +61,23 @@ class OptimizerMinimiser:
 
     exact_speedups: the critic weights inside another network's loss get no gradient (saving 1 of
     `chapters.common.exact_speedups`); off, they get one that the next `zero_grad` discards, as in SB3.
+    max_grad_norm: per optimiser name, the gradient's total norm is clipped to it before the step
+    (`torch.nn.utils.clip_grad_norm_`, e.g. OmniSafe's critics).
     """
 
-    def __init__(self, optimizers: Mapping[str, torch.optim.Optimizer], exact_speedups: bool = True) -> None:
+    def __init__(
+        self,
+        optimizers: Mapping[str, torch.optim.Optimizer],
+        exact_speedups: bool = True,
+        max_grad_norm: Mapping[str, float] | None = None,
+    ) -> None:
         self.optimizers, self.exact_speedups = dict(optimizers), bool(exact_speedups)
+        self.max_grad_norm = dict(max_grad_norm or {})
+        unknown = sorted(set(self.max_grad_norm) - set(self.optimizers))
+        if unknown:
+            raise ValueError(
+                f"max_grad_norm for unknown optimisers {unknown} (valid: {sorted(self.optimizers)})"
+            )
 
     def frozen(self, *modules: nn.Module, keep: Iterable[nn.Parameter] = ()) -> Any:
         return frozen(*modules, keep=keep, enabled=self.exact_speedups)
@@ -72,6 +86,9 @@ class OptimizerMinimiser:
         opt = self.optimizers[name]
         opt.zero_grad()
         loss.backward()
+        if name in self.max_grad_norm:
+            params = [p for group in opt.param_groups for p in group["params"]]
+            torch.nn.utils.clip_grad_norm_(params, self.max_grad_norm[name])
         opt.step()
 
 

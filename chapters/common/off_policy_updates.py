@@ -47,16 +47,18 @@ def sac_temperature_update(m: Any, log_prob: th.Tensor, opt: Minimiser, out: Out
 def sac_critic_update(
     m: Any, batch: Any, next_actions: th.Tensor, next_logp: th.Tensor, ent_coef: th.Tensor, opt: Minimiser,
     out: Out, rewards: th.Tensor | None = None, discount: th.Tensor | float | None = None,
+    loss_weight: float = 0.5,
 ) -> None:  # fmt: skip
     """Soft Bellman target with the min over the target twins at `next_actions`; `rewards` and
-    `discount` default to the batch's (a variant passes scaled rewards or its own gamma)."""
+    `discount` default to the batch's (a variant passes scaled rewards or its own gamma); the loss is
+    `loss_weight` x the sum of the twins' MSEs (SB3: 0.5; OmniSafe: 1)."""
     rewards = batch.rewards if rewards is None else rewards
     discount = discount_of(m, batch) if discount is None else discount
     with th.no_grad():
         next_q = th.cat(m.critic_target(batch.next_observations, next_actions), dim=1)
         next_q = next_q.min(dim=1, keepdim=True)[0] - ent_coef * next_logp
         target = rewards + (1 - batch.dones) * discount * next_q
-    loss = 0.5 * sum(F.mse_loss(q, target) for q in m.critic(batch.observations, batch.actions))
+    loss = loss_weight * sum(F.mse_loss(q, target) for q in m.critic(batch.observations, batch.actions))
     opt.minimise("critic", loss)
     out["critic_loss"] = loss.detach()
 

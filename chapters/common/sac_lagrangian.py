@@ -29,6 +29,8 @@ from chapters.common.episode_costs import EpisodeCostTracker
 from chapters.common.exact_speedups import ExactSpeedupsMixin
 from chapters.common.lagrangian import GradientLagrangian, PIDLagrangian
 from chapters.common.loss_stats import LossStats
+from chapters.common.minimisers import OptimizerMinimiser
+from chapters.common.off_policy_updates import sac_critic_update, sac_temperature_update
 
 MULTIPLIERS = ("lag", "pid")
 
@@ -146,37 +148,50 @@ class SACLagrangian(ExactSpeedupsMixin, SAC):
             self._gradient_step(self.replay_buffer.sample(batch_size, env=self._vec_normalize_env))
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
 
+    def _minimiser(self) -> OptimizerMinimiser:
+        """The optimisers by the names of `off_policy_updates`; the critics' gradients clipped."""
+        optimizers = {
+            "actor": self.actor.optimizer,
+            "critic": self.critic.optimizer,
+            "cost": self.policy.cost_critic.optimizer,
+        }
+        if self.ent_coef_optimizer is not None:
+            optimizers["ent"] = self.ent_coef_optimizer
+        clip = (
+            {} if self.max_grad_norm is None else {"critic": self.max_grad_norm, "cost": self.max_grad_norm}
+        )
+        return OptimizerMinimiser(optimizers, self.exact_speedups, clip)
+
     def _gradient_step(self, batch: CostReplayBufferSamples) -> None:
+        """SAC's temperature and critic updates (OmniSafe's critic loss: the sum of the twins' MSEs,
+        clipped), the cost critics on the deterministic next action, and every `policy_delay` steps
+        the Lagrangian actor loss (r-Q - lambda Q_c scaled by 1 / (1 + lambda)) and the targets."""
+        opt, out = self._minimiser(), {}
         actions_pi, log_prob = self.actor.action_log_prob(batch.observations)
         log_prob = log_prob.reshape(-1, 1)
-        ent_coef = self._entropy_step(log_prob)
+        ent_coef = sac_temperature_update(self, log_prob, opt, out)
         with th.no_grad():
             next_a, next_logp = self.actor.action_log_prob(batch.next_observations)
-            next_q = th.cat(self.critic_target(batch.next_observations, next_a), dim=1).min(1, keepdim=True)[
-                0
-            ]
-            target_q = batch.rewards + (1 - batch.dones) * self.gamma * (
-                next_q - ent_coef * next_logp.reshape(-1, 1)
-            )
+        sac_critic_update(
+            self, batch, next_a, next_logp.reshape(-1, 1), ent_coef, opt, out, discount=self.gamma,
+            loss_weight=1.0,
+        )  # fmt: skip
+        cost_critic = self.policy.cost_critic
+        with th.no_grad():
             next_det = self.actor(batch.next_observations, deterministic=True)
             next_c = self.policy.cost_estimate(batch.next_observations, next_det, "max", critic="target")
             target_c = batch.costs + (1 - batch.dones) * self.cost_gamma * next_c
-        self._critic_step(
-            self.critic, self.critic(batch.observations, batch.actions), target_q, "critic_loss"
-        )
-        cost_critic = self.policy.cost_critic
-        self._critic_step(
-            cost_critic, cost_critic(batch.observations, batch.actions), target_c, "cost_critic_loss"
-        )
+        cost_loss = sum(F.mse_loss(q, target_c) for q in cost_critic(batch.observations, batch.actions))
+        opt.minimise("cost", cost_loss)
+        self._stats.add("critic_loss", out["critic_loss"].item())
+        self._stats.add("cost_critic_loss", cost_loss.item())
         if self._n_updates % self.policy_delay == 0:
             lam = self.lagrangian.value
-            with self._frozen(self.critic, cost_critic, keep=self.actor.parameters()):
+            with opt.frozen(self.critic, cost_critic, keep=self.actor.parameters()):
                 q_pi = th.cat(self.critic(batch.observations, actions_pi), dim=1).min(1, keepdim=True)[0]
                 qc_pi = self.policy.cost_estimate(batch.observations, actions_pi, "max")
                 loss = ((ent_coef * log_prob - q_pi + lam * qc_pi) / (1 + lam)).mean()
-                self.actor.optimizer.zero_grad()
-                loss.backward()
-            self.actor.optimizer.step()
+                opt.minimise("actor", loss)
             self._stats.add("actor_loss", loss.item())
             self._update_targets(
                 [
@@ -185,25 +200,6 @@ class SACLagrangian(ExactSpeedupsMixin, SAC):
                 ],
                 [(self.batch_norm_stats, self.batch_norm_stats_target)],
             )
-
-    def _entropy_step(self, log_prob: th.Tensor) -> th.Tensor:
-        if self.ent_coef_optimizer is None or self.log_ent_coef is None:
-            return self.ent_coef_tensor
-        coef = th.exp(self.log_ent_coef.detach())
-        loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
-        self.ent_coef_optimizer.zero_grad()
-        loss.backward()
-        self.ent_coef_optimizer.step()
-        return coef
-
-    def _critic_step(self, net: Any, current: tuple[th.Tensor, ...], target: th.Tensor, key: str) -> None:
-        loss = sum(F.mse_loss(q, target) for q in current)
-        net.optimizer.zero_grad()
-        loss.backward()
-        if self.max_grad_norm is not None:
-            th.nn.utils.clip_grad_norm_(net.parameters(), self.max_grad_norm)
-        net.optimizer.step()
-        self._stats.add(key, loss.item())
 
     # -- logging and saving -----------------------------------------------------------------------
     def log_quantities(self) -> dict[str, float]:
