@@ -1,0 +1,163 @@
+r"""The savings-equivalence verdicts (issue 37): TOST on the shipped runs of `plan.yaml`.
+
+For every method and metric: the difference of seed means (savings on - off), its 90 % Welch interval
+(two one-sided Welch t-tests at alpha 0.05 each), the margin of the plan, the exact two-sided permutation
+p of the difference (all splits), and the verdict: equivalent (the 90 % interval inside the margin),
+different (the 95 % Welch interval excludes 0 and reaches outside the margin), or inconclusive.
+The training statistics of the plan are shown side by side (means over seeds of the final-window mean).
+
+    python -m bench.equivalence.analyse [--runs bench/equivalence/runs] [--md result.md] [--json result.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from bench.equivalence.run import HERE, load_plan, run_name
+from chapters.ch6_regulator.evidence import FINAL_FRAC, per_seed_finals
+
+VERDICTS = ("equivalent", "different", "inconclusive")
+
+
+def welch_interval(a: np.ndarray, b: np.ndarray, level: float) -> tuple[float, float, float, float]:
+    """(mean(a) - mean(b), lo, hi, nu): Welch's t-interval at `level` with Welch-Satterthwaite nu."""
+    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    diff, se = float(a.mean() - b.mean()), math.sqrt(va + vb)
+    if se == 0:
+        return diff, diff, diff, math.inf
+    nu = (va + vb) ** 2 / (va**2 / (len(a) - 1) + vb**2 / (len(b) - 1))
+    half = float(stats.t.ppf(0.5 + level / 2, nu)) * se
+    return diff, diff - half, diff + half, nu
+
+
+def permutation_p(a: np.ndarray, b: np.ndarray) -> float:
+    """Exact two-sided p of |mean(a) - mean(b)| over every split of the pooled values."""
+    pooled, n = np.concatenate([a, b]), len(a)
+    observed = abs(a.mean() - b.mean())
+    total = pooled.sum()
+    hits = count = 0
+    for idx in itertools.combinations(range(len(pooled)), n):
+        s = pooled[list(idx)].sum()
+        hits += abs(s / n - (total - s) / (len(pooled) - n)) >= observed - 1e-12
+        count += 1
+    return hits / count
+
+
+def tost_verdict(lo90: float, hi90: float, lo95: float, hi95: float, delta: float) -> str:
+    """equivalent / different / inconclusive (`../shared/reference/statistics.md`, TOST)."""
+    if -delta < lo90 and hi90 < delta:
+        return "equivalent"
+    if (lo95 > 0 or hi95 < 0) and (lo95 < -delta or hi95 > delta):
+        return "different"
+    return "inconclusive"
+
+
+def margin(plan: dict[str, Any], metric: str, off: np.ndarray) -> float:
+    rule = plan["margins"][metric]
+    return max(rule["relative"] * abs(float(off.mean())), rule["floor"])
+
+
+def load_runs(plan: dict[str, Any], runs: Path) -> pd.DataFrame:
+    """Every shipped run's train.csv, with `side` and the plan's `method` added."""
+    frames = []
+    for method in plan["methods"]:
+        for side in plan["sides"]:
+            for seed in plan["seeds"]:
+                path = runs / run_name(method, side, seed) / "train.csv"
+                if path.exists():
+                    df = pd.read_csv(path)
+                    frames.append(df.assign(method=method, side=side, seed=seed, task=plan["task"]))
+    if not frames:
+        raise SystemExit(f"no shipped runs under {runs}")
+    return pd.concat(frames, ignore_index=True)
+
+
+def analyse(plan: dict[str, Any], runs: Path) -> dict[str, Any]:
+    """The verdict rows and the statistics table."""
+    df = load_runs(plan, runs)
+    finals = pd.concat(
+        [per_seed_finals(part).assign(side=side) for side, part in df.groupby("side")], ignore_index=True
+    )
+    alpha, rows, stats_rows = float(plan["alpha"]), [], []
+    for method in plan["methods"]:
+        on = finals[(finals.method == method) & (finals.side == "savings_on")].set_index("seed")
+        off = finals[(finals.method == method) & (finals.side == "savings_off")].set_index("seed")
+        for metric in plan["metrics"]:
+            a, b = on[metric].to_numpy(float), off[metric].to_numpy(float)
+            row: dict[str, Any] = {"method": method, "metric": metric, "n_on": len(a), "n_off": len(b)}
+            if min(len(a), len(b)) < 2:
+                rows.append({**row, "verdict": "inconclusive", "note": "fewer than 2 seeds a side"})
+                continue
+            diff, lo90, hi90, nu = welch_interval(a, b, 1 - 2 * alpha)
+            _, lo95, hi95, _ = welch_interval(a, b, 0.95)
+            delta = margin(plan, metric, b)
+            row |= {
+                "mean_on": float(a.mean()), "mean_off": float(b.mean()), "diff": diff,
+                "ci90": [lo90, hi90], "ci95": [lo95, hi95], "welch_df": nu, "margin": delta,
+                "permutation_p": permutation_p(a, b),
+                "verdict": tost_verdict(lo90, hi90, lo95, hi95, delta),
+            }  # fmt: skip
+            rows.append(row)
+        part = df[df.method == method]
+        for side, runs_of_side in part.groupby("side"):
+            last = runs_of_side.groupby("seed")["step"].transform("max")
+            window = runs_of_side[runs_of_side["step"] >= (1 - FINAL_FRAC) * last]
+            per_seed = window.groupby("seed")[[c for c in plan["statistics"] if c in window]].mean()
+            stats_rows.append({"method": method, "side": side, **per_seed.mean().round(4).to_dict()})
+    return {"verdicts": rows, "statistics": stats_rows}
+
+
+def markdown(plan: dict[str, Any], result: dict[str, Any]) -> str:
+    lines = [
+        f"### Exact CPU savings on vs off: {plan['task']}, budget `{plan['budget']}` (issue 37)",
+        "",
+        "TOST: the 90 % Welch interval of on - off inside the margin fixed in `plan.yaml` before the runs.",
+        "",
+        "| method | metric | seeds on / off | on | off | on - off | 90 % Welch | 95 % Welch | margin "
+        "| perm. p | verdict |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in result["verdicts"]:
+        if "diff" not in r:
+            lines.append(f"| {r['method']} | {r['metric']} | {r['n_on']} / {r['n_off']} | | | | | | | "
+                         f"| {r['verdict']} ({r['note']}) |")  # fmt: skip
+            continue
+        lines.append(
+            f"| {r['method']} | {r['metric']} | {r['n_on']} / {r['n_off']} | {r['mean_on']:.1f} | "
+            f"{r['mean_off']:.1f} | {r['diff']:+.1f} | [{r['ci90'][0]:+.1f}, {r['ci90'][1]:+.1f}] | "
+            f"[{r['ci95'][0]:+.1f}, {r['ci95'][1]:+.1f}] | +-{r['margin']:.1f} | {r['permutation_p']:.3f} | "
+            f"**{r['verdict']}** |"
+        )
+    keys = [k for k in plan["statistics"] if any(k in s for s in result["statistics"])]
+    lines += ["", "Training statistics (final-window means, averaged over seeds):", "",
+              "| method | side | " + " | ".join(keys) + " |", "|---|---|" + "---|" * len(keys)]  # fmt: skip
+    for s in result["statistics"]:
+        cells = " | ".join("" if pd.isna(s.get(k)) else f"{s[k]:.4g}" for k in keys)
+        lines.append(f"| {s['method']} | {s['side']} | {cells} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--runs", type=Path, default=HERE / "runs")
+    p.add_argument("--md", type=Path, default=HERE / "result.md")
+    p.add_argument("--json", type=Path, default=HERE / "result.json")
+    args = p.parse_args(argv)
+    plan = load_plan()
+    result = analyse(plan, args.runs)
+    args.json.write_text(json.dumps(result, indent=1) + "\n")
+    args.md.write_text(markdown(plan, result))
+    print(args.md.read_text())
+
+
+if __name__ == "__main__":
+    main()
