@@ -30,6 +30,7 @@ from chapters.ch6_regulator.sac_reg import SACReg
 from chapters.ch6_regulator.updates import UPDATE_ORDERS, sac_reg_step
 from chapters.common.device_buffer import DeviceReplayBuffer, check_supported
 from chapters.common.minimisers import TensorMinimiser
+from chapters.common.step_check import SameMath, compare
 from chapters.common.tensor_adam import TensorAdam
 
 FAST_CHOICES = ("auto", True, False)
@@ -44,7 +45,8 @@ STEP_KEYS = (
 )
 #: Instance attributes `attach()` sets on the model; none of them is saved with it.
 PATCHED = ("train", "_store_transition", "_sample_action", "log_quantities", "get_parameters",
-           "set_parameters", "load_replay_buffer", "_excluded_save_params", "fast_path")  # fmt: skip
+           "set_parameters", "load_replay_buffer", "_excluded_save_params", "fast_path",
+           "training_report")  # fmt: skip
 WARMUP_STEPS = 3  # eager (compiled) steps on a side stream before a CUDA graph is captured
 
 
@@ -68,6 +70,9 @@ class FastSACRegTrainer:
     so the whole step is one graph (`fullgraph=True`); should that fail to compile, the step is compiled
     again with a graph break at each `autograd.grad` (a warning says so). `cuda_graph` (default: on iff
     CUDA) captures the step with `torch.cuda.graph` after `WARMUP_STEPS` real steps and replays it.
+    `self_check` (default on): before the first compiled or captured step, `check_same_math` compares it
+    with the eager step; if they differ, or compiling or capturing raises at any point, the step goes
+    back to eager (the same function, uncompiled), says so once and records why (`fallback`).
     """
 
     def __init__(
@@ -78,6 +83,7 @@ class FastSACRegTrainer:
         compile_mode: str | None = None,
         backend: str = "inductor",
         one_graph: bool = True,
+        self_check: bool = True,
     ) -> None:
         check_model(model)
         cuda = model.device.type == "cuda"
@@ -120,6 +126,9 @@ class FastSACRegTrainer:
         self._first_call_done = False
         self._graphs: dict[tuple[bool, int], th.cuda.CUDAGraph] = {}
         self._warm: dict[tuple[bool, int], int] = {}
+        self.self_check = bool(self_check)
+        self.check: SameMath | None = None  # the same-math check's outcome, once it ran
+        self.fallback: str | None = None  # why the step went back to eager, if it did
 
     # -- the tensor function --------------------------------------------------------------------
     def sample_and_step(self, update_targets: bool, batch_size: int) -> None:
@@ -171,8 +180,34 @@ class FastSACRegTrainer:
             self._fn(update_targets, batch_size)
         self._first_call_done = True
 
+    @property
+    def accelerated(self) -> bool:
+        """Whether the step runs compiled or graph-captured (not the plain tensor function)."""
+        return self.compile or self.cuda_graph
+
+    def go_eager(self, reason: str) -> None:
+        """Run the uncompiled step from now on; warn once and keep the reason for the record."""
+        if self.fallback is None:
+            warnings.warn(f"fast path: running the step eagerly: {reason}", stacklevel=3)
+        self.fallback = reason
+        if self.cuda_graph:
+            th.cuda.synchronize()
+        self.compile = self.cuda_graph = self.one_graph = False
+        self._fn, self._graphs = self.sample_and_step, {}
+
     def run_step(self, update_targets: bool, batch_size: int) -> None:
-        """One gradient step: eager/compiled call, or (CUDA graph) warm-up, capture once, then replay."""
+        """One gradient step; a compiler or capture error at any point makes it eager (`go_eager`)."""
+        if not self.accelerated:
+            self.sample_and_step(update_targets, batch_size)
+            return
+        try:
+            self._accelerated_step(update_targets, batch_size)
+        except Exception as exc:  # compilation and capture run before the step's kernels: no state moved
+            self.go_eager(f"{type(exc).__name__}: {exc}")
+            self.sample_and_step(update_targets, batch_size)
+
+    def _accelerated_step(self, update_targets: bool, batch_size: int) -> None:
+        """Compiled call, or (CUDA graph) warm-up, capture once, then replay."""
         if not self.cuda_graph:
             self._call(update_targets, batch_size)
             return
@@ -207,7 +242,79 @@ class FastSACRegTrainer:
             kind = "uncompiled"
         else:
             kind = f"compiled ({'one graph' if self.one_graph else 'graph breaks'}, mode {self.compile_mode})"
-        return kind + (" + CUDA graph" if self.cuda_graph else "")
+        kind += " + CUDA graph" if self.cuda_graph else ""
+        return kind + (f" (fell back to eager: {self.fallback})" if self.fallback else "")
+
+    def report(self) -> dict[str, Any]:
+        """What this segment trained with, for provenance.json: the path, the check, any fallback."""
+        return {
+            "fast_path": self.describe(),
+            "same_math": None if self.check is None else self.check.as_dict(),
+            "fallback": self.fallback,
+        }
+
+    # -- the same-math check (chapters/common/step_check.py) ------------------------------------
+    def _state(self) -> list[th.Tensor]:
+        """Every tensor a gradient step changes: parameters and buffers of all networks, the
+        temperature, the Adam states and the loss accumulators."""
+        m = self.model
+        tensors = list(m.policy.state_dict(keep_vars=True).values())
+        if m.log_ent_coef is not None:
+            tensors.append(m.log_ent_coef)
+        for opt in self.opt.values():
+            tensors += [*opt.exp_avg, *opt.exp_avg_sq, opt.step_t]
+        return [*tensors, self.acc, self.count]
+
+    def _restore(self, saved: list[th.Tensor], rng: Any) -> None:
+        """Put the state back in place (a captured graph keeps its tensors) and zero Adam's moments,
+        so that after one step each optimiser's first moment is (1 - beta1) x its gradient."""
+        with th.no_grad():
+            for tensor, value in zip(self._state(), saved, strict=True):
+                tensor.copy_(value)
+            for opt in self.opt.values():
+                for moment in (*opt.exp_avg, *opt.exp_avg_sq):
+                    moment.zero_()
+                opt.step_t.zero_()
+            self.acc.zero_()
+        _set_rng_state(self.device, rng)
+
+    def _gradients(self) -> dict[str, list[th.Tensor]]:
+        return {name: [mo / (1 - opt.beta1) for mo in opt.exp_avg] for name, opt in self.opt.items()}
+
+    def check_same_math(self, batch_size: int) -> SameMath:
+        """Compare the accelerated step with the eager one from the same state and random numbers
+        (gradients and losses within `SAME_MATH_RTOL`), and a second accelerated call that does not
+        reset the random numbers (it must draw another batch). The model's state is left as found."""
+        with th.no_grad():
+            saved = [t.detach().clone() for t in self._state()]
+        rng = _rng_state(self.device)
+        try:
+            for _ in range(WARMUP_STEPS + 1 if self.cuda_graph else 1):  # compile (and capture) first
+                self._accelerated_step(True, batch_size)
+            self._restore(saved, rng)
+            self.sample_and_step(True, batch_size)
+            eager = (self._gradients(), self.acc.clone())
+            self._restore(saved, rng)
+            self._accelerated_step(True, batch_size)
+            fast = (self._gradients(), self.acc.clone())
+            with th.no_grad():  # the next call from the same parameters, random numbers running on
+                for tensor, value in zip(self._state(), saved, strict=True):
+                    tensor.copy_(value)
+                for opt in self.opt.values():
+                    for moment in (*opt.exp_avg, *opt.exp_avg_sq):
+                        moment.zero_()
+                    opt.step_t.zero_()
+            self._accelerated_step(True, batch_size)
+            second = self._gradients()
+            result = compare(eager[0], fast[0], eager[1], fast[1], second)
+        except Exception as exc:  # compiling or capturing raised: the check fails with the reason
+            result = SameMath(float("nan"), float("nan"), None, reason=f"{type(exc).__name__}: {exc}")
+        finally:
+            self._restore(saved, rng)
+            with th.no_grad():  # the real Adam moments and step count, not zeros
+                for tensor, value in zip(self._state(), saved, strict=True):
+                    tensor.copy_(value)
+        return result
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """Replacement for `SACReg.train`: same learning-rate schedule, target interval and counters."""
@@ -219,6 +326,10 @@ class FastSACRegTrainer:
         m._update_learning_rate(scheduled)
         for opt in self.opt.values():
             opt.set_lr(float(opt.optimizer.param_groups[0]["lr"]))
+        if self.accelerated and self.self_check and self.check is None:
+            self.check = self.check_same_math(batch_size)
+            if not self.check.passed:
+                self.go_eager(f"same-math check failed: {self.check.reason}")
         for gradient_step in range(gradient_steps):
             self.run_step(gradient_step % m.target_update_interval == 0, batch_size)
         m._n_updates += gradient_steps
@@ -270,6 +381,17 @@ class FastSACRegTrainer:
         m._stats.add("rho_min", float(values[-2]))
         m._stats.add("c_hat_mean", float(values[-1]))
         return policy.unscale_action(executed_np), executed_np
+
+
+def _rng_state(device: th.device) -> tuple[th.Tensor, th.Tensor | None]:
+    cuda = th.cuda.get_rng_state(device) if device.type == "cuda" else None
+    return th.random.get_rng_state(), cuda
+
+
+def _set_rng_state(device: th.device, state: tuple[th.Tensor, th.Tensor | None]) -> None:
+    th.random.set_rng_state(state[0])
+    if state[1] is not None:
+        th.cuda.set_rng_state(state[1], device)
 
 
 def check_model(model: Any) -> None:
@@ -327,6 +449,7 @@ def attach(model: SACReg, **options: Any) -> FastSACRegTrainer:
         "load_replay_buffer": load_replay_buffer,
         "_excluded_save_params": excluded_save_params,
         "fast_path": trainer,
+        "training_report": trainer.report,
     }
     assert set(patches) == set(PATCHED)
     model.__dict__.update(patches)

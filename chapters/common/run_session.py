@@ -369,13 +369,25 @@ class RunSession:
             fh.flush()
             os.fsync(fh.fileno())
 
+    def end_segment(self, **report: Any) -> None:
+        """Add what this segment found out while training (e.g. which step path ran, a fallback) to
+        its record: a line `{"segment_end": ...}` that `segments()` merges into the segment before it."""
+        with self.segments_file.open("a") as fh:
+            fh.write(json.dumps({"segment_end": report}, sort_keys=True, default=str) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+
     def segments(self) -> list[dict[str, Any]]:
         if not self.segments_file.is_file():
             return []
-        out = []
+        out: list[dict[str, Any]] = []
         for line in self.segments_file.read_text().splitlines():
             with contextlib.suppress(ValueError):
-                out.append(json.loads(line))
+                record = json.loads(line)
+                if "segment_end" in record and out:
+                    out[-1] = {**out[-1], "end": record["segment_end"]}
+                elif "segment_end" not in record:
+                    out.append(record)
         return out
 
     def provenance_extra(self) -> dict[str, Any]:

@@ -58,7 +58,8 @@ def train_run(
     state outside the model (e.g. chapter 5's supervisor in the env) alongside it. On-policy methods stop
     at exactly `budget.total_timesteps` env steps, like the off-policy ones. `prepare_model` runs on the
     new or resumed model before training (e.g. attaching chapter 6's GPU fast path); what it returns is
-    recorded in the segment's entry of `segments.jsonl` (and so in `provenance.json`). `final_outputs`
+    recorded in the segment's entry of `segments.jsonl` (and so in `provenance.json`), and so is, under
+    `end`, what a model's `training_report()` returns after training (if it has one). `final_outputs`
     names the run's further outputs (`file name -> write(path)`, e.g. chapter 5's `shield.json`), written
     with the model and the log by `RunSession.finalise`, so the run completes all at once or visibly not.
     """
@@ -136,6 +137,10 @@ def _train(
     except KeyboardInterrupt:
         logger.save_checkpoint()
         raise
+    finally:  # what the segment ran with, found out while training (e.g. chapter 6's step self-check)
+        report = getattr(model, "training_report", None)
+        if callable(report):
+            session.end_segment(**report())
 
     outputs: dict[str, Callable[[Path], None]] = {run.model.name: model.save}
     if final_outputs is not None:
