@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
-from conftest import build_smoke
+from conftest import build_smoke, smoke_lock
 from conftest import snakemake as _snakemake
 
 REPO = Path(__file__).resolve().parents[1]
@@ -96,7 +96,8 @@ def test_snakemake_report_collects_the_chapter4_figures_and_tables(smoke_dir: Pa
     import zipfile
 
     out = smoke_dir / "ch4_report.zip"
-    proc = _snakemake("ch4", "--config", "budget=smoke", "--report", str(out), cwd=smoke_dir)
+    with smoke_lock(smoke_dir):  # snakemake reads the directory's metadata: no build may run beside it
+        proc = _snakemake("ch4", "--config", "budget=smoke", "--report", str(out), cwd=smoke_dir)
     assert proc.returncode == 0, proc.stderr[-3000:]
     names = zipfile.ZipFile(out).namelist()
     for name in ("fig4_5.pdf", "fig4_6.pdf", "table4_1.md", "table4_8.md"):

@@ -120,8 +120,7 @@ def test_smoke_aggregate_has_one_row_per_run_and_logged_step(smoke_dir: Path) ->
 
 @pytest.mark.slow
 def test_reproduction_report_builds_from_the_smoke_artefacts(smoke_dir: Path) -> None:
-    proc = _snakemake("reports/reproduction.md", "--config", "budget=smoke", "-c2", cwd=smoke_dir)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    build_smoke(smoke_dir, "reports/reproduction.md")  # (under the smoke lock, as every build there)
     text = (smoke_dir / "reports" / "reproduction.md").read_text()
     assert "| ch6 | `figures/fig6_4.pdf` | yes | smoke |" in text
     assert "| ch5 | `figures/fig5_3.pdf` | yes | smoke |" in text
