@@ -1,5 +1,7 @@
-"""GPU check of issue 17: env steps/s of SB3 SAC, SAC-Reg eager and SAC-Reg fast, 4 concurrent fast runs,
-and the chapter-4 ATT update eager vs compiled. One prepared script, under 5 minutes on one H100.
+"""GPU check of issues 17 and 33: the fast path's same-math self-check (compiled + captured step vs eager),
+env steps/s of SB3 SAC, SAC-Reg eager and SAC-Reg fast, 4 concurrent fast runs, and the chapter-4 ATT
+update eager vs compiled. One prepared script, under 5 minutes on one H100; `summary` in the JSON holds
+steps_per_s, fast_over_eager, same_math_max_rel_diff, replays_distinct and runs_per_gpu.
 
     python bench/gpu_check.py               # on the GPU machine; JSON to $OUT/gpu_check.json (else cwd)
     python bench/gpu_check.py --cpu-smoke   # tiny step counts on the CPU: proves the script runs
@@ -115,11 +117,25 @@ def measure(kind: str, env_id: str, device: str, steps: int, warmup: int, warm_t
     if device.startswith("cuda"):
         torch.cuda.synchronize()
     dt = time.perf_counter() - t0
-    variant = model.fast_path.describe() if "fast_path" in model.__dict__ else "eager"
+    fast = model.__dict__.get("fast_path")
+    variant = fast.describe() if fast is not None else "eager"
     stats = model.log_quantities() if hasattr(model, "log_quantities") else {}
     finite = bool(np.isfinite([v for k, v in stats.items() if k.endswith("loss")]).all()) if stats else True
     return {"kind": kind, "steps": steps, "seconds": dt, "steps_per_s": steps / dt, "warmup_s": warm_s,
-            "losses_finite": finite, "n_updates": int(model._n_updates), "variant": variant}  # fmt: skip
+            "losses_finite": finite, "n_updates": int(model._n_updates), "variant": variant,
+            "path": fast.report() if fast is not None else None}  # fmt: skip
+
+
+def same_math(env_id: str, device: str, warmup: int, backend: str) -> dict[str, Any]:
+    """The fast path's same-math self-check on its own (issue 33): the compiled (on CUDA also captured)
+    step against the eager one from the same state; gradients/losses within `SAME_MATH_RTOL`, and two
+    successive calls (replays) drawing different batches."""
+    model = make_model("sacreg", env_id, device, warmup)
+    model.learn(warmup)  # random steps only: fills the buffer
+    trainer = enable_fast_path(model, True, compile=True, backend=backend)
+    t0 = time.perf_counter()
+    check = trainer.check_same_math(SAC_KW["batch_size"])
+    return {**check.as_dict(), "variant": trainer.describe(), "seconds": time.perf_counter() - t0}
 
 
 def att_update_rate(device: str, updates: int, fast: bool, backend: str = "inductor") -> dict[str, Any]:
@@ -257,6 +273,8 @@ def main() -> None:
         out.write_text(json.dumps(rep, indent=2, default=str))
 
     m = (env_id, device, args.steps, args.warmup, args.warm_train)
+    backend = "aot_eager" if args.cpu_smoke else "inductor"  # CPU smoke: trace only, no C++ kernels
+    run("same_math", lambda: same_math(env_id, device, args.warmup, backend))
     run("sac_eager", lambda: measure("sac", *m))
     run("sacreg_eager", lambda: measure("sacreg", *m))
     run("sacreg_fast", lambda: measure("fast", *m))
@@ -269,7 +287,6 @@ def main() -> None:
         lambda: {"runs": concurrent(args.concurrent, fast_kind, args, device)},
     )
     run("att_eager", lambda: att_update_rate(device, args.att_updates, fast=False))
-    backend = "aot_eager" if args.cpu_smoke else "inductor"  # CPU smoke: trace only, no C++ kernels
     run("att_fast", lambda: att_update_rate(device, args.att_updates, fast=True, backend=backend))
     if device.startswith("cuda"):  # extra information, only when time is left
         run("sacreg_fast_graph_breaks", lambda: measure("breaks", *m))
@@ -323,7 +340,20 @@ def summarise(report: dict[str, Any], args: argparse.Namespace, fast_kind: str) 
     if one and eager:
         targets["fast_over_eager"] = one / eager
     report["targets"] = targets
+    check = s.get("same_math", {})
+    report["summary"] = {  # every question of issues 17 and 33 in one place
+        "steps_per_s": {name: res.get("steps_per_s") for name, res in s.items() if "steps_per_s" in res},
+        "fast_over_eager": targets.get("fast_over_eager"),
+        "same_math_max_rel_diff": check.get("grad_rel_diff"),
+        "same_math_loss_rel_diff": check.get("loss_rel_diff"),
+        "same_math_passed": check.get("passed"),
+        "same_math_reason": check.get("reason") or check.get("error"),
+        "replays_distinct": check.get("replays_distinct"),
+        "runs_per_gpu": {"runs": args.concurrent, "steps_per_s": many,
+                         "min_ratio_to_one_run": targets.get("concurrent_min_ratio")},
+    }  # fmt: skip
     print("targets:", json.dumps(targets))
+    print("summary:", json.dumps(report["summary"], default=str))
 
 
 if __name__ == "__main__":

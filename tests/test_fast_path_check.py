@@ -141,3 +141,39 @@ def test_the_segment_records_the_check_and_a_fallback(tmp_path, tiny_budget) -> 
     end = segment["end"]
     assert "fell back to eager" in end["fast_path"] and "backend exploded" in end["fallback"]
     assert end["same_math"]["passed"] is False
+
+
+def test_compile_auto_on_a_cpu_times_both_and_keeps_the_faster() -> None:
+    model = _model()
+    trainer = enable_fast_path(model, True, compile="auto", backend="aot_eager")
+    assert trainer.compile and trainer.compile_auto
+    before = _snapshot(model)
+    choice = trainer.choose_compile(64)
+    assert all(th.equal(v, _snapshot(model)[k]) for k, v in before.items())  # the timing moved nothing
+    assert choice["compiled"] == (choice["compiled_ms"] < choice["eager_ms"])
+
+    slow = trainer._accelerated_step
+
+    def slower(update_targets: bool, batch_size: int) -> None:  # a compiled step that does not pay
+        import time
+
+        time.sleep(0.05)
+        slow(update_targets, batch_size)
+
+    trainer._accelerated_step = slower
+    model.learn(20, reset_num_timesteps=False)
+    assert trainer.compile_choice["compiled"] is False and not trainer.compile
+    assert "eager was faster" in trainer.describe()
+    assert trainer.report()["compile_choice"]["compiled_ms"] > 50 and trainer.fallback is None
+
+
+def test_compile_true_without_the_fast_path_is_an_error() -> None:
+    from chapters.ch6_regulator.train import fast_path_record
+
+    with pytest.raises(
+        ValueError, match="compile: true compiles the fast path's step, but the fast path is off"
+    ):
+        fast_path_record(_model(), "auto", True)  # CPU: fast 'auto' is off
+    assert fast_path_record(_model(), "auto", "auto")["fast_path"] == "off (eager SB3 path)"
+    with pytest.raises(ValueError, match="unknown compile 'yes'"):
+        enable_fast_path(_model(), True, compile="yes")

@@ -64,6 +64,11 @@ class MethodConfig(StrictModel):
         "auto",
         description="SAC-Reg's GPU fast path (fast_path.py): auto = on iff CUDA; true raises elsewhere",
     )
+    compile: bool | Literal["auto"] = Field(
+        "auto",
+        description="the fast path's step under torch.compile: auto = on CUDA yes, on a CPU if a timing at "
+        "the first gradient step finds it faster (recorded per segment); behind the same-math self-check",
+    )
 
 
 class TaskSettings(StrictModel):

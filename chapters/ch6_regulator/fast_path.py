@@ -34,6 +34,9 @@ from chapters.common.step_check import SameMath, compare
 from chapters.common.tensor_adam import TensorAdam
 
 FAST_CHOICES = ("auto", True, False)
+COMPILE_CHOICES = (None, "auto", True, False)
+#: compile 'auto' on a CPU: rounds x steps of each variant timed, interleaved, at the first gradient step
+CHOICE_ROUNDS, CHOICE_STEPS = 5, 4
 #: Keys the gradient step accumulates on the device (the acting keys rho_* / c_hat_mean stay eager).
 STEP_KEYS = (
     "ent_coef",
@@ -65,20 +68,22 @@ def actor_sample(actor: Any, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
 class FastSACRegTrainer:
     """Algorithm 1's gradient step for one `SACReg` model as a device tensor function (see module doc).
 
-    `compile` (default: on iff CUDA) wraps the step in `torch.compile(mode=compile_mode, backend=backend)`;
-    with `one_graph` (default) dynamo also traces the `torch.autograd.grad` calls (`trace_autograd_ops`),
-    so the whole step is one graph (`fullgraph=True`); should that fail to compile, the step is compiled
-    again with a graph break at each `autograd.grad` (a warning says so). `cuda_graph` (default: on iff
-    CUDA) captures the step with `torch.cuda.graph` after `WARMUP_STEPS` real steps and replays it.
-    `self_check` (default on): before the first compiled or captured step, `check_same_math` compares it
-    with the eager step; if they differ, or compiling or capturing raises at any point, the step goes
-    back to eager (the same function, uncompiled), says so once and records why (`fallback`).
+    `compile` (default None: on iff CUDA; 'auto': on CUDA compiled, on a CPU compiled only if a short
+    timing at the first gradient step finds it faster, `choose_compile`) wraps the step in
+    `torch.compile(mode=compile_mode, backend=backend)`; with `one_graph` (default) dynamo also traces the
+    `torch.autograd.grad` calls (`trace_autograd_ops`), so the whole step is one graph (`fullgraph=True`);
+    should that fail to compile, the step is compiled again with a graph break at each `autograd.grad` (a
+    warning says so). `cuda_graph` (default: on iff CUDA) captures the step with `torch.cuda.graph` after
+    `WARMUP_STEPS` real steps and replays it. `self_check` (default on): before the first compiled or
+    captured step, `check_same_math` compares it with the eager step; if they differ, or compiling or
+    capturing raises at any point, the step goes back to eager (the same function, uncompiled), says so
+    once and records why (`fallback`).
     """
 
     def __init__(
         self,
         model: SACReg,
-        compile: bool | None = None,
+        compile: bool | str | None = None,
         cuda_graph: bool | None = None,
         compile_mode: str | None = None,
         backend: str = "inductor",
@@ -86,9 +91,14 @@ class FastSACRegTrainer:
         self_check: bool = True,
     ) -> None:
         check_model(model)
+        if compile not in COMPILE_CHOICES:
+            raise ValueError(f"fast path: unknown compile '{compile}' (valid: auto, true, false)")
         cuda = model.device.type == "cuda"
         self.model, self.device = model, model.device
-        self.compile = cuda if compile is None else compile
+        #: compile 'auto' on a CPU: compiled if a short interleaved timing at the first step says faster
+        self.compile_auto = compile == "auto" and not cuda
+        self.compile = True if self.compile_auto else (cuda if compile in (None, "auto") else bool(compile))
+        self.compile_choice: dict[str, Any] | None = None
         self.cuda_graph = cuda if cuda_graph is None else cuda_graph
         if self.cuda_graph and not cuda:
             raise ValueError(
@@ -240,6 +250,8 @@ class FastSACRegTrainer:
         """What the step runs as, e.g. 'compiled (one graph) + CUDA graph' (after the first steps)."""
         if not self.compile:
             kind = "uncompiled"
+            if self.compile_choice is not None and "eager_ms" in self.compile_choice:
+                kind += " (compile auto: eager was faster)"
         else:
             kind = f"compiled ({'one graph' if self.one_graph else 'graph breaks'}, mode {self.compile_mode})"
         kind += " + CUDA graph" if self.cuda_graph else ""
@@ -251,6 +263,7 @@ class FastSACRegTrainer:
             "fast_path": self.describe(),
             "same_math": None if self.check is None else self.check.as_dict(),
             "fallback": self.fallback,
+            "compile_choice": self.compile_choice,
         }
 
     # -- the same-math check (chapters/common/step_check.py) ------------------------------------
@@ -265,12 +278,17 @@ class FastSACRegTrainer:
             tensors += [*opt.exp_avg, *opt.exp_avg_sq, opt.step_t]
         return [*tensors, self.acc, self.count]
 
-    def _restore(self, saved: list[th.Tensor], rng: Any) -> None:
-        """Put the state back in place (a captured graph keeps its tensors) and zero Adam's moments,
-        so that after one step each optimiser's first moment is (1 - beta1) x its gradient."""
+    def _put_back(self, saved: list[th.Tensor]) -> None:
+        """Copy a saved state back in place (a captured graph keeps its tensors)."""
         with th.no_grad():
             for tensor, value in zip(self._state(), saved, strict=True):
                 tensor.copy_(value)
+
+    def _restore(self, saved: list[th.Tensor], rng: Any) -> None:
+        """Put the state back and zero Adam's moments, so that after one step each optimiser's first
+        moment is (1 - beta1) x its gradient; reset the random numbers."""
+        self._put_back(saved)
+        with th.no_grad():
             for opt in self.opt.values():
                 for moment in (*opt.exp_avg, *opt.exp_avg_sq):
                     moment.zero_()
@@ -297,9 +315,8 @@ class FastSACRegTrainer:
             self._restore(saved, rng)
             self._accelerated_step(True, batch_size)
             fast = (self._gradients(), self.acc.clone())
-            with th.no_grad():  # the next call from the same parameters, random numbers running on
-                for tensor, value in zip(self._state(), saved, strict=True):
-                    tensor.copy_(value)
+            self._put_back(saved)  # the next call from the same parameters, random numbers running on
+            with th.no_grad():
                 for opt in self.opt.values():
                     for moment in (*opt.exp_avg, *opt.exp_avg_sq):
                         moment.zero_()
@@ -310,11 +327,36 @@ class FastSACRegTrainer:
         except Exception as exc:  # compiling or capturing raised: the check fails with the reason
             result = SameMath(float("nan"), float("nan"), None, reason=f"{type(exc).__name__}: {exc}")
         finally:
-            self._restore(saved, rng)
-            with th.no_grad():  # the real Adam moments and step count, not zeros
-                for tensor, value in zip(self._state(), saved, strict=True):
-                    tensor.copy_(value)
+            self._put_back(saved)  # the real Adam moments and step count, not zeros
+            _set_rng_state(self.device, rng)
         return result
+
+    def choose_compile(self, batch_size: int) -> dict[str, Any]:
+        """compile 'auto' on a CPU: time the compiled and the eager step from the same state, interleaved
+        (`CHOICE_ROUNDS` x `CHOICE_STEPS` each, medians per step), keep the faster; state left as found."""
+        import statistics
+        import time
+
+        with th.no_grad():
+            saved = [t.detach().clone() for t in self._state()]
+        rng = _rng_state(self.device)
+        times: dict[str, list[float]] = {"eager": [], "compiled": []}
+        try:
+            for _ in range(CHOICE_ROUNDS):
+                for kind, step in (("compiled", self._accelerated_step), ("eager", self.sample_and_step)):
+                    self._put_back(saved)
+                    t0 = time.perf_counter()
+                    for _ in range(CHOICE_STEPS):
+                        step(True, batch_size)
+                    times[kind].append((time.perf_counter() - t0) / CHOICE_STEPS)
+        except Exception as exc:  # a compile error here: eager, as anywhere else
+            self.go_eager(f"{type(exc).__name__}: {exc}")
+            return {"compiled": False, "reason": self.fallback}
+        finally:
+            self._put_back(saved)
+            _set_rng_state(self.device, rng)
+        eager, compiled = (statistics.median(times[k]) * 1e3 for k in ("eager", "compiled"))
+        return {"compiled": compiled < eager, "eager_ms": round(eager, 3), "compiled_ms": round(compiled, 3)}
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """Replacement for `SACReg.train`: same learning-rate schedule, target interval and counters."""
@@ -330,6 +372,11 @@ class FastSACRegTrainer:
             self.check = self.check_same_math(batch_size)
             if not self.check.passed:
                 self.go_eager(f"same-math check failed: {self.check.reason}")
+        if self.compile_auto and self.compile and self.compile_choice is None:
+            self.compile_choice = self.choose_compile(batch_size)
+            if not self.compile_choice["compiled"]:
+                self.compile = self.one_graph = False
+                self._fn = self.sample_and_step
         for gradient_step in range(gradient_steps):
             self.run_step(gradient_step % m.target_update_interval == 0, batch_size)
         m._n_updates += gradient_steps

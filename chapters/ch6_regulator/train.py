@@ -70,14 +70,21 @@ def main(argv: list[str] | None = None) -> None:
         device=device,
         progress=not args.no_progress,
         max_runtime_s=max_runtime_s(args),
-        prepare_model=lambda model: fast_path_record(model, method.fast),
+        prepare_model=lambda model: fast_path_record(model, method.fast, method.compile),
     )
 
 
-def fast_path_record(model: Any, fast: bool | str) -> dict[str, Any]:
-    """Attach the GPU fast path where `fast` asks for it; the record says which path trains."""
-    trainer = enable_fast_path(model, fast)
-    return {"fast_path": trainer.describe() if trainer is not None else "off (eager SB3 path)", "fast": fast}
+def fast_path_record(model: Any, fast: bool | str, compile: bool | str = "auto") -> dict[str, Any]:
+    """Attach the fast path where `fast` asks for it; the record says which path trains (what the
+    self-check and compile 'auto' decide is added at the segment's end, `training_report`)."""
+    trainer = enable_fast_path(model, fast, compile=compile)
+    if trainer is None and compile is True:
+        raise ValueError(
+            f"compile: true compiles the fast path's step, but the fast path is off here (fast: {fast}, "
+            f"device {getattr(model, 'device', '?')}); set fast: true, or compile: auto / false"
+        )
+    path = trainer.describe() if trainer is not None else "off (eager SB3 path)"
+    return {"fast_path": path, "fast": fast, "compile": compile}
 
 
 if __name__ == "__main__":
