@@ -31,7 +31,7 @@ import numpy as np
 import pytest
 import torch
 from stable_baselines3.common.logger import configure
-from test_exact_speedups import _fill, _sac, _sac_lag, _sac_reg, _seditor, _td3, _td3_reg
+from test_exact_speedups import _fill, _sac, _sac_lag, _sac_reg, _seditor, _td3, _td3_reg, ch4_agent
 
 from chapters.ch4_formation.maddpg import MADDPG
 from chapters.ch4_formation.masac import MASAC
@@ -103,16 +103,7 @@ def _sb3(builder: Callable[[bool], Any]) -> Subject:
 # -- chapter 4's multi-agent agents (plain torch) -------------------------------------------------------
 def _ch4_build(cls: type[MASAC] | type[MADDPG], **kw: Any) -> Callable[[bool], Any]:
     def build(exact: bool) -> Any:
-        agent = cls(
-            n_agents=3, seed=0, scan_hidden=32, batch_size=16, learning_starts=1, buffer_size=256,
-            exact_speedups=exact, **kw,
-        )  # fmt: skip
-        rng = np.random.default_rng(0)
-        for _ in range(256):
-            obs = rng.random((3, 52)).astype(np.float32)
-            act = rng.uniform([0.0, -0.75], [1.0, 0.75], size=(3, 2)).astype(np.float32)
-            agent.store(obs, act, rng.normal(size=3), rng.random((3, 52)), rng.random(3) < 0.05)
-        return agent
+        return ch4_agent(cls, exact, n=256, buffer_size=256, done_rate=0.05, **kw)
 
     return build
 

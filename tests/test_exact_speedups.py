@@ -195,6 +195,24 @@ def test_plain_path_is_really_plain() -> None:
     assert not any(is_fused(o) for o in model.model_optimizers())
 
 
+def ch4_agent(
+    cls: type[MASAC] | type[MADDPG], exact: bool, n: int, buffer_size: int, done_rate: float = 0.0, **kw: Any
+) -> MASAC | MADDPG:
+    """A small chapter-4 agent (3 robots) with `n` random joint transitions stored (seed 0)."""
+    agent = cls(
+        n_agents=3, seed=0, scan_hidden=32, batch_size=16, learning_starts=1, buffer_size=buffer_size,
+        exact_speedups=exact, **kw,
+    )  # fmt: skip
+    rng = np.random.default_rng(0)
+    for _ in range(n):
+        obs = rng.random((3, 52)).astype(np.float32)
+        act = rng.uniform([0.0, -0.75], [1.0, 0.75], size=(3, 2)).astype(np.float32)
+        reward, next_obs = rng.normal(size=3), rng.random((3, 52))
+        done = rng.random(3) < done_rate if done_rate > 0 else np.zeros(3)
+        agent.store(obs, act, reward, next_obs, done)
+    return agent
+
+
 @pytest.mark.parametrize("cls", [MASAC, MADDPG])
 def test_ch4_savings_leave_every_parameter_unchanged(cls: type[MASAC] | type[MADDPG]) -> None:
     """Chapter 4 (savings 1, 2, 4). MASAC with the MLP critic: the attention critic's scan-encoder
@@ -203,15 +221,7 @@ def test_ch4_savings_leave_every_parameter_unchanged(cls: type[MASAC] | type[MAD
 
     def run(exact: bool) -> MASAC | MADDPG:
         kw = {"critic": "mlp"} if cls is MASAC else {}
-        agent = cls(
-            n_agents=3, seed=0, scan_hidden=32, batch_size=16, learning_starts=1, buffer_size=64,
-            exact_speedups=exact, **kw,
-        )  # fmt: skip
-        rng = np.random.default_rng(0)
-        for _ in range(32):
-            obs = rng.random((3, 52)).astype(np.float32)
-            act = rng.uniform([0.0, -0.75], [1.0, 0.75], size=(3, 2)).astype(np.float32)
-            agent.store(obs, act, rng.normal(size=3), rng.random((3, 52)), np.zeros(3))
+        agent = ch4_agent(cls, exact, n=32, buffer_size=64, **kw)
         for _ in range(STEPS):
             agent.update()
         return agent
