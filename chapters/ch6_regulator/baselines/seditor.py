@@ -48,6 +48,7 @@ from chapters.common.cost_buffer import CostReplayBuffer, CostReplayBufferSample
 from chapters.common.cost_critic import CostCriticPolicyMixin
 from chapters.common.exact_speedups import ExactSpeedupsMixin
 from chapters.common.loss_stats import LossStats
+from chapters.common.minimisers import Minimiser, OptimizerMinimiser
 
 #: when the weights move: once per training iteration (ALF) or on every gradient step
 WEIGHT_UPDATES = ("per_iteration", "per_gradient_step")
@@ -275,14 +276,27 @@ class SEditor(ExactSpeedupsMixin, SAC):
                 self.lambda_raw.clamp_(max=inv_softplus(self.weight_cap))
         self._stats.add("weight_cost", mean_cost)
 
+    def _minimiser(self) -> OptimizerMinimiser:
+        """The optimisers of one gradient step by name (the weight optimiser steps once an iteration)."""
+        pol = self.policy
+        return OptimizerMinimiser(
+            {
+                "actor": self.actor.optimizer,
+                "critic": self.critic.optimizer,
+                "cost": pol.cost_critic.optimizer,
+                "editor": pol.editor.optimizer,
+                "ent": self.ent_coef_optimizer,
+                "editor_ent": self.editor_ent_optimizer,
+            },
+            self.exact_speedups,
+        )
+
     def _temperature(
-        self, log_coef: th.Tensor, optimizer: th.optim.Optimizer, log_prob: th.Tensor, target: float
+        self, log_coef: th.Tensor, name: str, log_prob: th.Tensor, target: float, opt: Minimiser
     ) -> th.Tensor:
-        """SAC temperature step toward `target` entropy; returns the (detached) temperature."""
-        loss = -(log_coef * (log_prob + target).detach()).mean()
-        optimizer.zero_grad()
-        loss.backward()
-        optimizer.step()
+        """SAC temperature step of optimiser `name` toward `target` entropy; returns the (detached)
+        temperature from before the step."""
+        opt.minimise(name, -(log_coef * (log_prob + target).detach()).mean())
         return th.exp(log_coef.detach())
 
     def _gradient_step(self, batch: CostReplayBufferSamples) -> None:
@@ -292,17 +306,16 @@ class SEditor(ExactSpeedupsMixin, SAC):
         delta, logp_d = pol.editor.action_log_prob(pol.editor_input(obs, a.detach()))
         logp, logp_d = logp.reshape(-1, 1), logp_d.reshape(-1, 1)
         assert self.log_ent_coef is not None and self.ent_coef_optimizer is not None
-        alpha = self._temperature(
-            self.log_ent_coef, self.ent_coef_optimizer, logp, float(self.target_entropy)
-        )
+        opt = self._minimiser()
+        alpha = self._temperature(self.log_ent_coef, "ent", logp, float(self.target_entropy), opt)
         alpha_d = self._temperature(
-            self.log_ent_coef_editor, self.editor_ent_optimizer, logp_d, self.editor_target_entropy
+            self.log_ent_coef_editor, "editor_ent", logp_d, self.editor_target_entropy, opt
         )
         y_r, y_c = self._targets(batch, alpha, alpha_d)
-        self._critic_step(self.critic, obs, batch.actions, y_r, "critic_loss")
-        self._critic_step(pol.cost_critic, obs, batch.actions, y_c, "cost_critic_loss")
-        self._actor_step(obs, a, logp, delta, alpha)
-        self._editor_step(obs, a, delta, logp_d, alpha_d)
+        self._critic_step(self.critic, "critic", obs, batch.actions, y_r, "critic_loss", opt)
+        self._critic_step(pol.cost_critic, "cost", obs, batch.actions, y_c, "cost_critic_loss", opt)
+        self._actor_step(obs, a, logp, delta, alpha, opt)
+        self._editor_step(obs, a, delta, logp_d, alpha_d, opt)
         self._update_targets(
             [
                 (self.critic.parameters(), self.critic_target.parameters()),
@@ -327,13 +340,12 @@ class SEditor(ExactSpeedupsMixin, SAC):
         return y_r, y_c
 
     def _critic_step(
-        self, net: th.nn.Module, obs: th.Tensor, actions: th.Tensor, target: th.Tensor, key: str
-    ) -> None:
+        self, net: th.nn.Module, name: str, obs: th.Tensor, actions: th.Tensor, target: th.Tensor, key: str,
+        opt: Minimiser,
+    ) -> None:  # fmt: skip
         """MSE step of every replica of `net` (Q_r or Q_c) on the stored executed action."""
         loss = sum(F.mse_loss(q, target) for q in net(obs, actions))
-        net.optimizer.zero_grad()
-        loss.backward()  # type: ignore[union-attr]
-        net.optimizer.step()
+        opt.minimise(name, loss)  # type: ignore[arg-type]
         self._stats.add(key, loss.item())  # type: ignore[union-attr]
 
     def _q_r(self, obs: th.Tensor, action: th.Tensor) -> th.Tensor:
@@ -341,33 +353,31 @@ class SEditor(ExactSpeedupsMixin, SAC):
         return th.cat(self.critic(obs, action), dim=1).min(1, keepdim=True)[0]
 
     def _actor_step(
-        self, obs: th.Tensor, a: th.Tensor, logp: th.Tensor, delta: th.Tensor, alpha: th.Tensor
-    ) -> None:
+        self, obs: th.Tensor, a: th.Tensor, logp: th.Tensor, delta: th.Tensor, alpha: th.Tensor,
+        opt: Minimiser,
+    ) -> None:  # fmt: skip
         """Utility policy: maximise Q_r of its edited action, the editor frozen, minus alpha_0 H."""
-        with self._frozen(self.critic):  # the critics pass gradients to the action only
+        with opt.frozen(self.critic):  # the critics pass gradients to the action only
             actor_loss = (alpha * logp - self._q_r(obs, edit(a, delta.detach()))).mean()
-            self.actor.optimizer.zero_grad()
-            actor_loss.backward()
-        self.actor.optimizer.step()
+            opt.minimise("actor", actor_loss)
         self._stats.add("actor_loss", actor_loss.item())
 
     def _editor_step(
-        self, obs: th.Tensor, a: th.Tensor, delta: th.Tensor, logp_d: th.Tensor, alpha_d: th.Tensor
-    ) -> None:
+        self, obs: th.Tensor, a: th.Tensor, delta: th.Tensor, logp_d: th.Tensor, alpha_d: th.Tensor,
+        opt: Minimiser,
+    ) -> None:  # fmt: skip
         """Editor: maximise w_c Q_c(s, a_out) - w_u relu(Q_r(s, a) - Q_r(s, a_out)), minus alpha_1 H."""
         pol = self.policy
         w_u, w_c = self.weights.detach()
         out = edit(a.detach(), delta)
         with th.no_grad():
             q_a = self._q_r(obs, a.detach())
-        with self._frozen(self.critic, pol.cost_critic):
+        with opt.frozen(self.critic, pol.cost_critic):
             lost_utility = F.relu(q_a - self._q_r(obs, out))
             editor_loss = (
                 alpha_d * logp_d - (w_c * pol.cost_estimate(obs, out, "min") - w_u * lost_utility)
             ).mean()
-            pol.editor.optimizer.zero_grad()
-            editor_loss.backward()
-        pol.editor.optimizer.step()
+            opt.minimise("editor", editor_loss)
         self._stats.add("editor_loss", editor_loss.item())
         self._stats.add("lost_utility", lost_utility.mean().item())
 
