@@ -117,7 +117,7 @@ def measure(kind: str, env_id: str, device: str, steps: int, warmup: int, warm_t
     if device.startswith("cuda"):
         torch.cuda.synchronize()
     dt = time.perf_counter() - t0
-    fast = model.__dict__.get("fast_path")
+    fast = getattr(model, "fast_path", None)
     variant = fast.describe() if fast is not None else "eager"
     stats = model.log_quantities() if hasattr(model, "log_quantities") else {}
     finite = bool(np.isfinite([v for k, v in stats.items() if k.endswith("loss")]).all()) if stats else True

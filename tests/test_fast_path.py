@@ -141,7 +141,7 @@ def test_learn_save_load_predict_with_the_fast_path(tmp_path) -> None:
     model.save(tmp_path / "m.zip")
     model.save_replay_buffer(tmp_path / "buf.pkl")
     loaded = SACReg.load(tmp_path / "m.zip", env=gym.make("SpeedLimit1D-v0"))
-    assert "fast_path" not in loaded.__dict__  # nothing of the fast path is saved
+    assert loaded.fast_path is None and "fast_path" not in loaded.__dict__  # nothing of it is saved
     obs = np.array([[0.3, 0.1], [-0.5, 0.9]], dtype=np.float32)
     np.testing.assert_array_equal(
         model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0]
@@ -156,7 +156,8 @@ def test_learn_save_load_predict_with_the_fast_path(tmp_path) -> None:
     loaded.learn(20, reset_num_timesteps=False)
     assert loaded._n_updates == 120 and loaded.num_timesteps == 170
     detach(loaded)
-    assert "train" not in loaded.__dict__
+    hooks = {"train", "_store_transition", "_sample_action", "log_quantities", "get_parameters"}
+    assert loaded.fast_path is None and not hooks & set(vars(loaded))  # nothing patched on the instance
 
 
 def test_fast_option_is_checked() -> None:

@@ -1,7 +1,8 @@
 """SAC-Reg's GPU fast path (issue 17): device replay buffer, one tensor function per gradient step.
 
-`enable_fast_path(model)` attaches a `FastSACRegTrainer` to an existing `SACReg` without changing its
-class: `train`, `_store_transition`, `_sample_action` and `log_quantities` are replaced on the instance.
+`enable_fast_path(model)` attaches a `FastSACRegTrainer` to an existing `SACReg` as `model.fast_path`
+(composition: `SACReg`'s `train`, `_store_transition`, `_sample_action`, `log_quantities` and the
+save/load hooks hand over to it where it is set; nothing is patched on the instance).
 One gradient step of Algorithm 1 (temperature, reward critic Eq. 6.5, actor Eq. 6.6, cost critics
 Eq. 6.7, regulator Eq. 6.8, target lerp), the batch sampling included, is one function of device tensors:
 the eager path's `updates.sac_reg_step` itself, run with a `TensorMinimiser` (gradients by
@@ -46,10 +47,6 @@ STEP_KEYS = (
     "regulator_loss",
     "cost_clip_fraction",
 )
-#: Instance attributes `attach()` sets on the model; none of them is saved with it.
-PATCHED = ("train", "_store_transition", "_sample_action", "log_quantities", "get_parameters",
-           "set_parameters", "load_replay_buffer", "_excluded_save_params", "fast_path",
-           "training_report")  # fmt: skip
 WARMUP_STEPS = 3  # eager (compiled) steps on a side stream before a CUDA graph is captured
 
 
@@ -404,13 +401,10 @@ class FastSACRegTrainer:
         for opt in self.opt.values():
             opt.load_from_optimizer()
 
-    def sample_action(
-        self, learning_starts: int, action_noise: Any = None, n_envs: int = 1
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """`RegulatedAlgorithm._sample_action` with one device round trip (Eq. 6.4: execute rho * a)."""
+    def sample_action(self, learning_starts: int, n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """`RegulatedAlgorithm._sample_action` without action noise, with one device round trip
+        (Eq. 6.4: execute rho * a)."""
         m = self.model
-        if action_noise is not None:  # noise is added in numpy between the two halves: eager path
-            return type(m)._sample_action(m, learning_starts, action_noise, n_envs)
         policy = m.policy
         obs, _ = policy.obs_to_tensor(m._last_obs)
         with th.no_grad():
@@ -459,59 +453,21 @@ def check_model(model: Any) -> None:
 
 
 def attach(model: SACReg, **options: Any) -> FastSACRegTrainer:
-    """Build the trainer and route the model's training, storing, acting and logging through it."""
+    """Build the trainer and hand the model's training, storing, acting and logging to it (SACReg's
+    hooks call `model.fast_path` where it is set)."""
     trainer = FastSACRegTrainer(model, **options)
-    cls = type(model)
-
-    def store_transition(replay_buffer: Any, *args: Any) -> None:
-        cls._store_transition(model, replay_buffer, *args)
-        trainer.buffer.store_last(replay_buffer)
-
-    def log_quantities() -> dict[str, float]:
-        trainer.flush_stats()
-        return cls.log_quantities(model)
-
-    def get_parameters() -> dict[str, dict]:
-        trainer.store_to_model()
-        return cls.get_parameters(model)
-
-    def set_parameters(*args: Any, **kwargs: Any) -> None:
-        cls.set_parameters(model, *args, **kwargs)
-        trainer.load_from_model()
-
-    def load_replay_buffer(*args: Any, **kwargs: Any) -> None:
-        cls.load_replay_buffer(model, *args, **kwargs)
-        trainer.buffer.load_sb3(model.replay_buffer)
-
-    def excluded_save_params() -> list[str]:
-        return [*cls._excluded_save_params(model), *PATCHED]
-
-    patches = {
-        "train": trainer.train,
-        "_store_transition": store_transition,
-        "_sample_action": trainer.sample_action,
-        "log_quantities": log_quantities,
-        "get_parameters": get_parameters,
-        "set_parameters": set_parameters,
-        "load_replay_buffer": load_replay_buffer,
-        "_excluded_save_params": excluded_save_params,
-        "fast_path": trainer,
-        "training_report": trainer.report,
-    }
-    assert set(patches) == set(PATCHED)
-    model.__dict__.update(patches)
+    model.fast_path = trainer
     return trainer
 
 
 def detach(model: SACReg) -> None:
-    """Write the fast path's state back and restore the eager methods."""
-    trainer: FastSACRegTrainer | None = model.__dict__.get("fast_path")
+    """Write the fast path's state back and go back to the eager path."""
+    trainer: FastSACRegTrainer | None = model.fast_path
     if trainer is None:
         return
     trainer.flush_stats()
     trainer.store_to_model()
-    for name in PATCHED:
-        model.__dict__.pop(name, None)
+    model.fast_path = None
 
 
 def enable_fast_path(model: Any, fast: bool | str = "auto", **options: Any) -> FastSACRegTrainer | None:
@@ -530,8 +486,8 @@ def enable_fast_path(model: Any, fast: bool | str = "auto", **options: Any) -> F
             return None
     elif fast is False:
         return None
-    if "fast_path" in model.__dict__:
-        return model.__dict__["fast_path"]
+    if getattr(model, "fast_path", None) is not None:
+        return model.fast_path
     return attach(model, **options)
 
 

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
+import numpy as np
 import torch as th
 from stable_baselines3 import SAC
 from stable_baselines3.common.policies import BasePolicy
@@ -22,9 +23,14 @@ class SACReg(RegulatedAlgorithm, SAC):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": RegSACPolicy}
+    #: The attached device path (`fast_path.FastSACRegTrainer`, by `enable_fast_path`): training,
+    #: storing, acting and logging go through it; None (default) runs the eager SB3 path. Never saved.
+    fast_path: Any = None
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """One call = `gradient_steps` iterations of Algorithm 1, lines 8-12."""
+        if self.fast_path is not None:
+            return self.fast_path.train(gradient_steps, batch_size)
         self.policy.set_training_mode(True)
         optimizers = [self.actor.optimizer, self.critic.optimizer]
         if self.ent_coef_optimizer is not None:
@@ -49,6 +55,48 @@ class SACReg(RegulatedAlgorithm, SAC):
         if self.use_sde:
             self.actor.reset_noise()
         self._record(sac_reg_step(self, batch, self._minimiser(), self._sample))
+
+    # -- the fast path, where attached (composition: each hook hands over to it) ----------------
+    def _sample_action(
+        self, learning_starts: int, action_noise: Any = None, n_envs: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        if self.fast_path is not None and action_noise is None:  # noise is added in numpy: eager
+            return self.fast_path.sample_action(learning_starts, n_envs)
+        return super()._sample_action(learning_starts, action_noise, n_envs)
+
+    def _store_transition(self, replay_buffer: Any, *args: Any) -> None:
+        super()._store_transition(replay_buffer, *args)
+        if self.fast_path is not None:
+            self.fast_path.buffer.store_last(replay_buffer)
+
+    def log_quantities(self) -> dict[str, float]:
+        if self.fast_path is not None:
+            self.fast_path.flush_stats()
+        return super().log_quantities()
+
+    def get_parameters(self) -> dict[str, dict]:
+        if self.fast_path is not None:  # its Adam state into the torch optimisers that are saved
+            self.fast_path.store_to_model()
+        return super().get_parameters()
+
+    def set_parameters(self, *args: Any, **kwargs: Any) -> None:
+        super().set_parameters(*args, **kwargs)
+        if self.fast_path is not None:
+            self.fast_path.load_from_model()
+
+    def load_replay_buffer(self, *args: Any, **kwargs: Any) -> None:
+        super().load_replay_buffer(*args, **kwargs)
+        if self.fast_path is not None:
+            self.fast_path.buffer.load_sb3(self.replay_buffer)
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "fast_path"]
+
+    def training_report(self) -> dict[str, Any]:
+        """What trained in this process (`chapters.common.training` records it per segment)."""
+        if self.fast_path is not None:
+            return self.fast_path.report()
+        return {"fast_path": "off (eager SB3 path)"}
 
     def _sample(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """(a, log pi(a|s)) from SB3's actor, log-probs as a column."""
