@@ -13,9 +13,8 @@ from typing import ClassVar, Literal
 import numpy as np
 import torch
 
-from chapters.ch4_formation.masac import AgentConfig, CTDEAgent, adam, clip_step
+from chapters.ch4_formation.masac import AgentConfig, CTDEAgent, adam
 from chapters.ch4_formation.networks import soft_update, squash
-from chapters.common.exact_speedups import frozen
 
 
 class MADDPGConfig(AgentConfig):
@@ -69,17 +68,18 @@ class MADDPG(CTDEAgent):
         with torch.no_grad():
             (q_t,) = self.critic_target(batch.next_obs, self.actor_target.deterministic(batch.next_obs))
             y = c.reward_scale * batch.rew + c.gamma * (1.0 - batch.done) * q_t
+        opt = self._minimiser()
         (q,) = self.critic(batch.obs, batch.act)
         critic_loss = (q - y).pow(2).mean(0).sum()  # summed over the agents' critics
-        clip_step(self.critic_opt, critic_loss, list(self.critic.parameters()), c.critic_grad_clip)
+        opt.minimise("critic", critic_loss)
 
-        with frozen(self.critic, enabled=self.exact_speedups):  # no weight gradients for the critic here
+        with opt.frozen(self.critic):  # no weight gradients for the critic here (exact savings)
             u, _ = self.actor(batch.obs)
             a = squash(u, self.actor.low, self.actor.high)
             others = batch.act if c.other_actions == "buffer" else None
             (q_pi,) = self.critic(batch.obs, a, others=others, own_action_grad=True)
             actor_loss = -q_pi.mean(0).sum() + c.action_reg * u.pow(2).mean()
-            clip_step(self.actor_opt, actor_loss, list(self.actor.parameters()), c.actor_grad_clip)
+            opt.minimise("actor", actor_loss)
 
         soft_update(self.critic_target, self.critic, c.tau, self.exact_speedups)
         soft_update(self.actor_target, self.actor, c.tau, self.exact_speedups)

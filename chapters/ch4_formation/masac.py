@@ -31,7 +31,7 @@ from chapters.ch4_formation.networks import (
 )
 from chapters.ch4_formation.replay import JointBatch, JointReplayBuffer
 from chapters.common.config import StrictModel
-from chapters.common.exact_speedups import frozen
+from chapters.common.minimisers import OptimizerMinimiser
 
 
 class AgentConfig(StrictModel):
@@ -74,16 +74,6 @@ def adam(params: Iterable[nn.Parameter], lr: float, fused: bool = True) -> torch
     return torch.optim.Adam(params, lr=lr, fused=True if fused else None)
 
 
-def clip_step(
-    optimizer: torch.optim.Optimizer, loss: torch.Tensor, params: list[nn.Parameter], clip: float
-) -> None:
-    """zero_grad -> backward -> clip_grad_norm -> step."""
-    optimizer.zero_grad(set_to_none=True)
-    loss.backward()
-    nn.utils.clip_grad_norm_(params, clip)
-    optimizer.step()
-
-
 class CTDEAgent(ABC):
     """Plumbing shared by MASAC and MADDPG: seeding, acting, storing, replay and checkpoint I/O.
 
@@ -95,6 +85,10 @@ class CTDEAgent(ABC):
     config_cls: ClassVar[type[AgentConfig]] = AgentConfig
     _modules: ClassVar[tuple[str, ...]] = ()
     _optimizers: ClassVar[tuple[str, ...]] = ()
+    #: the update functions' names of the optimisers in `_optimizers` (`chapters.common.minimisers`)
+    _minimiser_names: ClassVar[dict[str, str]] = {
+        "actor_opt": "actor", "critic_opt": "critic", "alpha_opt": "ent"
+    }  # fmt: skip
 
     def __init__(
         self,
@@ -164,6 +158,14 @@ class CTDEAgent(ABC):
         if len(self.buffer) < max(self.config.learning_starts, 1):
             return None
         return self.buffer.sample(self.config.batch_size, self.rng, self.device)
+
+    def _minimiser(self) -> OptimizerMinimiser:
+        """The optimisers by name, the actor's and critic's gradients clipped (`*_grad_clip`), the
+        critic frozen inside the actor's loss with the exact savings."""
+        c = self.config
+        optimizers = {self._minimiser_names[name]: getattr(self, name) for name in self._optimizers}
+        clip = {"critic": c.critic_grad_clip, "actor": c.actor_grad_clip}
+        return OptimizerMinimiser(optimizers, self.exact_speedups, clip)
 
     def reset_replay(self, buffer_size: int | None = None, learning_starts: int | None = None) -> None:
         """A fresh empty buffer (Sec. 4.6.2: stage 2 starts from the stage-1 policy with a new buffer)."""
@@ -313,25 +315,23 @@ class MASAC(CTDEAgent):
             q1_t, q2_t = self.critic_target(batch.next_obs, next_a)
             soft_v = torch.min(q1_t, q2_t) - alpha * next_logp
             y = c.reward_scale * batch.rew + c.gamma * (1.0 - batch.done) * soft_v
+        opt = self._minimiser()
         self.critic.train()
         q1, q2 = self.critic(batch.obs, batch.act)
         # 0.5 sum over twins of the MSE (SB3's SAC), summed over agents (each agent's own critic, MAAC)
         critic_loss = 0.5 * ((q1 - y).pow(2) + (q2 - y).pow(2)).mean(0).sum()
-        clip_step(self.critic_opt, critic_loss, list(self.critic.parameters()), c.critic_grad_clip)
+        opt.minimise("critic", critic_loss)
 
         self.critic.eval()
-        with frozen(self.critic, enabled=self.exact_speedups):  # no weight gradients for the critic here
+        with opt.frozen(self.critic):  # no weight gradients for the critic here (exact savings)
             a, logp = self.actor.sample(batch.obs, self.generator)
             others = batch.act if c.other_actions == "buffer" else None
             q_pi = torch.min(*self.critic(batch.obs, a, others=others, own_action_grad=True))
             actor_loss = (alpha * logp - q_pi).mean(0).sum()
-            clip_step(self.actor_opt, actor_loss, list(self.actor.parameters()), c.actor_grad_clip)
+            opt.minimise("actor", actor_loss)
 
         if c.learn_alpha:
-            alpha_loss = -(self.log_alpha * (logp.detach() + c.target_entropy)).mean()
-            self.alpha_opt.zero_grad(set_to_none=True)
-            alpha_loss.backward()
-            self.alpha_opt.step()
+            opt.minimise("ent", -(self.log_alpha * (logp.detach() + c.target_entropy)).mean())
 
         soft_update(self.critic_target, self.critic, c.tau, self.exact_speedups)
         self.n_updates += 1
