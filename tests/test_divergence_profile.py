@@ -35,6 +35,7 @@ from test_exact_speedups import _fill, _sac, _sac_lag, _sac_reg, _seditor, _td3,
 
 from chapters.ch4_formation.maddpg import MADDPG
 from chapters.ch4_formation.masac import MASAC
+from chapters.ch6_regulator.fast_path import enable_fast_path
 
 #: Gradient steps per run and the marks at which the profiles are compared.
 UPDATES, MARK = 500, 50
@@ -214,6 +215,32 @@ def test_savings_diverge_no_more_than_rounding(name: str) -> None:
     for stat, (_, d_ctl, ratio) in result.items():
         assert max(ratio) <= FACTOR, f"{name}: the savings diverge beyond rounding ({stat})\n{table}"
         assert max(d_ctl) > 0, f"the control perturbed nothing ({stat})"
+
+
+def _fast_build(exact: bool) -> Any:
+    """SAC-Reg with the fast path's tensor step (`enable_fast_path`, uncompiled on the CPU)."""
+    model = _sb3_build(_sac_reg)(False)
+    enable_fast_path(model, True, compile=False)
+    return model
+
+
+def _fast_step(model: Any, n: int, k: int) -> None:
+    """The plain path's batches and noise (`_sb3_step`), fed to the fast path's step function."""
+    np.random.seed(1000 + k)
+    torch.manual_seed(1000 + k)
+    for _ in range(n):
+        model.fast_path.gradient_step(model.replay_buffer.sample(32), update_targets=True)
+
+
+def test_the_fast_path_diverges_no_more_than_rounding() -> None:
+    """Issue 33: SAC-Reg's fast path (the same `sac_reg_step`, with autograd.grad and tensor Adam)
+    against the plain eager path and its rounding control, as the savings are judged."""
+    fast = Subject(_fast_build, _fast_step, _sb3_params, _sb3_optimizers)
+    result = ratios("sac_reg", profile(fast, True))
+    table = _table(result)
+    print(f"sac_reg fast path:\n{table}")
+    for stat, (_, _, ratio) in result.items():
+        assert max(ratio) <= FACTOR, f"the fast path diverges beyond rounding ({stat})\n{table}"
 
 
 def _tau_plus_one_percent(model: Any) -> None:
