@@ -5,15 +5,14 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.noise import NormalActionNoise
 
 from chapters.ch3_mpc_guidance.config import MethodConfig, TeacherSettings
 from chapters.ch3_mpc_guidance.gps import GPS
 from chapters.ch3_mpc_guidance.guided import MPCSAC, MPCTD3
 from chapters.common.budget import Budget
+from chapters.common.sb3_build import gaussian_action_noise, off_policy_kwargs
 
 #: algo name -> SB3 class. `sac` / `td3` are these classes with eps0 = 0 (configs/ch3.yaml).
 ALGOS: dict[str, type[BaseAlgorithm]] = {"mpc_sac": MPCSAC, "mpc_td3": MPCTD3, "gps": GPS}
@@ -30,7 +29,7 @@ def build_model(
 ) -> BaseAlgorithm:
     """Instantiate the method on `env` with the budget's warm-up and replay size and the MPC teacher."""
     cls = ALGOS[cfg.algo]
-    kwargs: dict[str, Any] = dict(cfg.sb3)
+    kwargs = off_policy_kwargs(cfg.sb3, budget)
     kwargs["policy_kwargs"] = {
         "net_arch": list(cfg.policy.net_arch),
         "activation_fn": ACTIVATIONS[cfg.policy.activation],
@@ -43,10 +42,6 @@ def build_model(
         kwargs["reward_scale"] = cfg.reward_scale
         if cfg.selector is not None:
             kwargs["selector"] = cfg.selector.model_dump()
-    if cfg.action_noise_sigma:
-        dim = int(np.prod(env.action_space.shape))
-        kwargs["action_noise"] = NormalActionNoise(np.zeros(dim), cfg.action_noise_sigma * np.ones(dim))
-    kwargs["learning_starts"] = budget.learning_starts
-    if budget.buffer_size is not None:
-        kwargs["buffer_size"] = min(int(kwargs.get("buffer_size", 1_000_000)), budget.buffer_size)
+    if (noise := gaussian_action_noise(cfg.action_noise_sigma, env)) is not None:
+        kwargs["action_noise"] = noise
     return cls("MlpPolicy", env, seed=seed, device=device, verbose=0, **kwargs)

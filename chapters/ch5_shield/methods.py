@@ -23,6 +23,7 @@ from chapters.ch5_shield.shields import DynamicShield, StaticShield
 from chapters.ch5_shield.supervisor import Supervisor
 from chapters.common.budget import Budget
 from chapters.common.sac_lagrangian import SACLagrangian
+from chapters.common.sb3_build import off_policy_kwargs
 from envs_src.bullet_nav.config import BulletNavConfig
 from envs_src.bullet_nav.env import BulletNavEnv
 
@@ -92,10 +93,7 @@ def build_model(
 ) -> BaseAlgorithm:
     """The task agent of ``method`` on ``env`` with the budget's warm-up and buffer cap."""
     m = cfg.method(method)
-    kwargs: dict[str, Any] = dict(m.sb3)
-    kwargs["learning_starts"] = budget.learning_starts
-    if budget.buffer_size is not None:
-        kwargs["buffer_size"] = min(int(kwargs.get("buffer_size", 1_000_000)), budget.buffer_size)
+    kwargs = off_policy_kwargs(m.sb3, budget)
     if m.multiplier_start_fraction is not None:
         kwargs["multiplier_start"] = int(m.multiplier_start_fraction * budget.total_timesteps)
     kwargs["policy_kwargs"] = {"net_arch": list(m.net_arch)}

@@ -5,10 +5,8 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from chapters.ch6_regulator.baselines import PPOPID, RESPO, SRCPO, PPOSimmer, SEditor
@@ -18,6 +16,7 @@ from chapters.ch6_regulator.td3_reg import TD3Reg
 from chapters.common.budget import Budget
 from chapters.common.exact_speedups import ExactSAC, ExactTD3
 from chapters.common.sac_lagrangian import SACLagrangian
+from chapters.common.sb3_build import gaussian_action_noise, off_policy_kwargs
 
 #: algo name -> SB3 class. Baselines of later issues register here.
 ALGOS: dict[str, type[BaseAlgorithm]] = {
@@ -54,13 +53,10 @@ def build_model(
         kwargs["policy_kwargs"]["activation_fn"] = ACTIVATIONS[cfg.policy.activation]
     if cfg.regulator is not None:
         kwargs.update(cfg.regulator.model_dump())
-    if cfg.action_noise_sigma:
-        dim = int(np.prod(env.action_space.shape))
-        kwargs["action_noise"] = NormalActionNoise(np.zeros(dim), cfg.action_noise_sigma * np.ones(dim))
+    if (noise := gaussian_action_noise(cfg.action_noise_sigma, env)) is not None:
+        kwargs["action_noise"] = noise
     if issubclass(cls, OffPolicyAlgorithm):  # warm-up and replay size come from the budget
-        kwargs["learning_starts"] = warm_up_steps(budget, cfg.initial_collect_steps)
-        if budget.buffer_size is not None:
-            kwargs["buffer_size"] = min(int(kwargs.get("buffer_size", 1_000_000)), budget.buffer_size)
+        kwargs = off_policy_kwargs(kwargs, budget, warm_up_steps(budget, cfg.initial_collect_steps))
     elif "n_steps" in kwargs:  # a rollout never longer than the run, so short budgets stop on time
         kwargs["n_steps"] = min(int(kwargs["n_steps"]), budget.total_timesteps)
         if "batch_size" in kwargs:
