@@ -1,6 +1,6 @@
 """Benchmark: the cost of one training update of every chapter-6 method, against plain SB3, in one run.
 
-    python bench/bench_update_cost.py [--task Ant] [--repeats 5] [--savings both] [--out cost.json]
+    python bench/bench_update_cost.py [--task Ant] [--repeats 5] [--savings both] [--fast] [--out cost.json]
 
 Off-policy methods (SAC-Reg, TD3-Reg, SEditor, SAC-Lag/PID, SAC/TD3) are timed per gradient step (batch
 256, a buffer filled with random transitions) against SB3's own SAC; on-policy methods (PPO-PID, SIMMER,
@@ -130,6 +130,14 @@ def time_train(model: OffPolicyAlgorithm, steps: int) -> tuple[float, float]:
     return (time.perf_counter() - t0) / steps, (time.thread_time() - c0) / steps
 
 
+def _flops_or_nan(model: OffPolicyAlgorithm) -> float:
+    """`step_flops`, or NaN where the counter cannot see the step (a compiled graph)."""
+    try:
+        return step_flops(model)
+    except Exception:  # FlopCounterMode inside compiled code
+        return float("nan")
+
+
 def step_flops(model: OffPolicyAlgorithm, steps: int = 2) -> float:
     """Matmul/conv FLOPs of one gradient step (forward + backward), averaged over `steps` (TD3's delay)."""
     with FlopCounterMode(display=False) as counter:
@@ -179,11 +187,23 @@ def time_on_policy(model: BaseAlgorithm, repeats: int) -> float:
     return float(np.median(times[warmup:]))
 
 
+def _fast(task: str, compile: bool) -> OffPolicyAlgorithm:
+    """SAC-Reg (savings on) on its fast path (issue 33): the tensor step, compiled with inductor or not;
+    the first `train()` runs the same-math self-check (and compiles)."""
+    from chapters.ch6_regulator.fast_path import enable_fast_path
+
+    model = _model("sac_reg", task, False, True)
+    enable_fast_path(model, True, compile=compile, backend="inductor")
+    return model  # type: ignore[return-value]
+
+
 def off_policy_rows(
-    task: str, methods: list[str], savings: str, steps: int, repeats: int, tanh_ablation: bool = False
-) -> list[dict]:
+    task: str, methods: list[str], savings: str, steps: int, repeats: int, tanh_ablation: bool = False,
+    fast: bool = False,
+) -> list[dict]:  # fmt: skip
     """Interleaved per-gradient-step timings of SB3 SAC, SB3 TD3 and every method x savings setting
-    (tanh_ablation: also each regulated method with the savings on and FastTanh cost critics)."""
+    (tanh_ablation: also each regulated method with the savings on and FastTanh cost critics; fast:
+    also SAC-Reg's fast path, uncompiled and compiled)."""
     models: dict[str, OffPolicyAlgorithm] = {"SB3 SAC": _model(None, task, False), "SB3 TD3": _td3(task)}  # type: ignore[dict-item]
     if True in SAVINGS[savings]:
         models["td3 (savings on)"] = _td3(task, True)
@@ -193,6 +213,9 @@ def off_policy_rows(
             models[label] = _model(m, task, False, exact)  # type: ignore[assignment]
             if exact and tanh_ablation and hasattr(models[label].policy, "regulator"):
                 models[f"{m} (savings on, FastTanh)"] = _model(m, task, False, exact, fast_tanh=True)
+    if fast:
+        models["sac_reg (fast path)"] = _fast(task, compile=False)
+        models["sac_reg (fast path, compiled)"] = _fast(task, compile=True)
     for model in models.values():
         prepare_off_policy(model)
     wall: dict[str, list[float]] = {k: [] for k in models}
@@ -203,7 +226,7 @@ def off_policy_rows(
             w, c = time_train(models[label], steps)
             wall[label].append(w)
             cpu[label].append(c)
-    flops = {label: step_flops(model) for label, model in models.items()}
+    flops = {label: _flops_or_nan(model) for label, model in models.items()}
     # after the timings: a long AVX-512 matmul can lower the clock of whatever runs next
     peak = matmul_peak(repeats=3 * repeats)
     base, base_cpu = float(np.median(wall["SB3 SAC"])), float(np.median(cpu["SB3 SAC"]))
@@ -230,11 +253,12 @@ def main() -> None:
     p.add_argument("--methods", nargs="+", choices=OFF_POLICY, default=list(OFF_POLICY))
     p.add_argument("--no-on-policy", action="store_true", help="time the off-policy methods only")
     p.add_argument("--tanh-ablation", action="store_true", help="also savings on + FastTanh cost critics")
+    p.add_argument("--fast", action="store_true", help="also SAC-Reg's fast path, eager and compiled")
     p.add_argument("--out", default=None, help="also write the numbers as JSON")
     args = p.parse_args()
     th.set_num_threads(1)
     rows = off_policy_rows(
-        args.task, args.methods, args.savings, args.grad_steps, args.repeats, args.tanh_ablation
+        args.task, args.methods, args.savings, args.grad_steps, args.repeats, args.tanh_ablation, args.fast
     )
     if not args.no_on_policy:
         base = time_on_policy(_model(None, args.task, True), args.repeats)
