@@ -11,8 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from bench.equivalence.analyse import analyse, permutation_p, tost_verdict, welch_interval
+from bench.equivalence.analyse import analyse
 from bench.equivalence.run import command, load_plan, run_name
+from chapters.common.welch import permutation_p, tost_verdict, welch_interval
 
 
 def test_welch_interval_is_the_textbook_formula() -> None:
