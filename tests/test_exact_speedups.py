@@ -277,3 +277,22 @@ def test_helpers() -> None:
     assert torch.equal(bn_t.running_mean, bn.running_mean)
     with pytest.raises(ValueError, match="differ"):
         lerp_targets([([torch.ones(3)], [])], 0.5)
+
+
+@pytest.mark.parametrize("cls", [ExactSAC, ExactTD3])
+def test_both_paths_log_the_same_training_statistics(cls) -> None:
+    """The CSV columns of chapter 6's plain SAC / TD3 (`log_quantities`): SB3's train/ values averaged
+    over the calls since the last row, NaN before any update, equal on the savings' and SB3's path."""
+    from chapters.common.training import quiet_sb3_logger
+
+    logged = []
+    for exact in (True, False):
+        model = cls("MlpPolicy", gym.make("SpeedLimit1D-v0"), seed=0, learning_starts=50,
+                    policy_kwargs={"net_arch": [16]}, exact_speedups=exact)  # fmt: skip
+        model.set_logger(quiet_sb3_logger())
+        assert all(np.isnan(v) for v in model.log_quantities().values())
+        model.learn(120)
+        logged.append(model.log_quantities())
+        assert set(logged[-1]) == set(cls.logged_keys) and np.isfinite(list(logged[-1].values())).all()
+    for key in logged[0]:
+        assert logged[0][key] == pytest.approx(logged[1][key], rel=1e-3, abs=1e-5), key

@@ -33,6 +33,7 @@ from stable_baselines3 import SAC, TD3
 from stable_baselines3.common.utils import polyak_update
 from torch import nn
 
+from chapters.common.loss_stats import LossStats
 from chapters.common.minimisers import OptimizerMinimiser, frozen
 from chapters.common.off_policy_updates import sac_step, td3_step
 
@@ -159,9 +160,39 @@ class ExactSpeedupsMixin:
         lerp_targets(pairs, self.tau, copies, fused=self.exact_speedups)
 
 
-class ExactSAC(ExactSpeedupsMixin, SAC):
+class TrainingLogMixin:
+    """CSV columns (`log_quantities`) from what SB3's `train()` records (`train/<key>`, a mean over the
+    call's gradient steps), averaged over the calls since the previous row; the same on the plain and
+    the exact path, so the two sides of a comparison log the same statistics."""
+
+    logged_keys: tuple[str, ...] = ()
+
+    def _record_train_log(self) -> None:
+        """After a `train()` call: add what it recorded to the running means. SB3 keeps a key's last
+        value until its logger dumps, so a value already seen (the same object: TD3's actor loss on a
+        step without a policy update) is not counted again."""
+        recorded = self.logger.name_to_value  # type: ignore[attr-defined]
+        stats = self.__dict__.setdefault("_train_log", LossStats())
+        seen = self.__dict__.setdefault("_train_log_seen", {})
+        for key in self.logged_keys:
+            value = recorded.get(f"train/{key}")
+            if value is not None and value is not seen.get(key):
+                stats.add(key, value)
+                seen[key] = value
+
+    def log_quantities(self) -> dict[str, float]:
+        """Means since the previous call, one per `logged_keys` entry (NaN before the first update)."""
+        return self.__dict__.setdefault("_train_log", LossStats()).means(self.logged_keys)
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_train_log", "_train_log_seen"]  # type: ignore[misc]
+
+
+class ExactSAC(TrainingLogMixin, ExactSpeedupsMixin, SAC):
     """SB3's SAC (same losses, order, random draws and logs) with the exact savings 1, 2 and 4; the
-    step is `off_policy_updates.sac_step`, written once."""
+    step is `off_policy_updates.sac_step`, written once. Logs critic/actor loss and the temperature."""
+
+    logged_keys = ("critic_loss", "actor_loss", "ent_coef", "ent_coef_loss")
 
     def _minimiser(self) -> OptimizerMinimiser:
         optimizers = {"actor": self.actor.optimizer, "critic": self.critic.optimizer}
@@ -176,7 +207,8 @@ class ExactSAC(ExactSpeedupsMixin, SAC):
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """SB3 SAC's `train` (exact_speedups=False: SB3's own code, the reference)."""
         if not self.exact_speedups:
-            return super().train(gradient_steps, batch_size)
+            super().train(gradient_steps, batch_size)
+            return self._record_train_log()
         self.policy.set_training_mode(True)
         optimizers = [self.actor.optimizer, self.critic.optimizer]
         if self.ent_coef_optimizer is not None:
@@ -200,16 +232,20 @@ class ExactSAC(ExactSpeedupsMixin, SAC):
         for key, values in logs.items():
             if values:
                 self.logger.record(f"train/{key}", np.mean(values))
+        self._record_train_log()
 
 
-class ExactTD3(ExactSpeedupsMixin, TD3):
+class ExactTD3(TrainingLogMixin, ExactSpeedupsMixin, TD3):
     """SB3's TD3 (same losses, delays, random draws and logs) with the exact savings 1, 2 and 4; the
-    step is `off_policy_updates.td3_step`, written once."""
+    step is `off_policy_updates.td3_step`, written once. Logs critic and actor loss."""
+
+    logged_keys = ("critic_loss", "actor_loss")
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         """SB3 TD3's `train` (exact_speedups=False: SB3's own code, the reference)."""
         if not self.exact_speedups:
-            return super().train(gradient_steps, batch_size)
+            super().train(gradient_steps, batch_size)
+            return self._record_train_log()
         self.policy.set_training_mode(True)
         self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
         minimiser = OptimizerMinimiser(
@@ -238,6 +274,7 @@ class ExactTD3(ExactSpeedupsMixin, TD3):
         if actor_losses:
             self.logger.record("train/actor_loss", np.mean(actor_losses))
         self.logger.record("train/critic_loss", np.mean(critic_losses))
+        self._record_train_log()
 
 
 __all__ = [
@@ -246,6 +283,7 @@ __all__ = [
     "ExactSpeedupsMixin",
     "ExactTD3",
     "FastTanh",
+    "TrainingLogMixin",
     "frozen",
     "fuse_optimizers",
     "is_fused",
