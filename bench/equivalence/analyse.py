@@ -56,7 +56,8 @@ def analyse(plan: dict[str, Any], runs: Path) -> dict[str, Any]:
         off = finals[(finals.method == method) & (finals.side == "savings_off")].set_index("seed")
         for metric in plan["metrics"]:
             a, b = on[metric].to_numpy(float), off[metric].to_numpy(float)
-            row: dict[str, Any] = {"method": method, "metric": metric, "n_on": len(a), "n_off": len(b)}
+            row: dict[str, Any] = {"method": method, "metric": metric, "n_on": len(a), "n_off": len(b),
+                                   "complete": min(len(a), len(b)) >= len(plan["seeds"])}  # fmt: skip
             if min(len(a), len(b)) < 2:
                 rows.append({**row, "verdict": "inconclusive", "note": "fewer than 2 seeds a side"})
                 continue
@@ -83,22 +84,26 @@ def markdown(plan: dict[str, Any], result: dict[str, Any]) -> str:
     lines = [
         f"### Exact CPU savings on vs off: {plan['task']}, budget `{plan['budget']}` (issue 37)",
         "",
-        "TOST: the 90 % Welch interval of on - off inside the margin fixed in `plan.yaml` before the runs.",
+        "TOST: the 90 % Welch interval of on - off inside the margin fixed in `plan.yaml` before the runs; "
+        "a verdict on fewer seeds than the plan's is partial, not the answer.",
         "",
         "| method | metric | seeds on / off | on | off | on - off | 90 % Welch | 95 % Welch | margin "
         "| perm. p | verdict |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    n_plan = len(plan["seeds"])
     for r in result["verdicts"]:
         if "diff" not in r:
             lines.append(f"| {r['method']} | {r['metric']} | {r['n_on']} / {r['n_off']} | | | | | | | "
                          f"| {r['verdict']} ({r['note']}) |")  # fmt: skip
             continue
+        n = min(r["n_on"], r["n_off"])
+        partial = "" if r["complete"] else f" (partial: {n} of {n_plan} seeds)"
         lines.append(
             f"| {r['method']} | {r['metric']} | {r['n_on']} / {r['n_off']} | {r['mean_on']:.1f} | "
             f"{r['mean_off']:.1f} | {r['diff']:+.1f} | [{r['ci90'][0]:+.1f}, {r['ci90'][1]:+.1f}] | "
             f"[{r['ci95'][0]:+.1f}, {r['ci95'][1]:+.1f}] | +-{r['margin']:.1f} | {r['permutation_p']:.3f} | "
-            f"**{r['verdict']}** |"
+            f"**{r['verdict']}**{partial} |"
         )
     keys = [k for k in plan["statistics"] if any(k in s for s in result["statistics"])]
     lines += ["", "Training statistics (final-window means, averaged over seeds):", "",
